@@ -1,0 +1,302 @@
+//! The SARSA(lambda) learner of one agent: a linear Q over features, with sparse traces.
+//!
+//! Weights are feature-major: row `j` holds the `n_actions` weights of feature `j`, so Q for
+//! every action is `sum_j phi_j * row_j` over the active features (one axpy per feature).
+//!
+//! One update, for the transition `(s, a, r, s', a')` ([`Learner::update`]):
+//!
+//! ```text
+//! delta = r + gamma * Q(s', a') - Q(s, a)     (no gamma term when s' is terminal)
+//! e(j, a) <- e(j, a) + phi_j(s)               (accumulating; replacing sets it to phi_j(s))
+//! w <- w + alpha * delta * e
+//! e <- gamma * lambda * e                     (entries below trace_min dropped)
+//! ```
+//!
+//! `Q(s, a)` and `Q(s', a')` both use the weights before the update. The step is a pure
+//! function of the weights, traces and inputs; a non-finite `delta` leaves the weights
+//! untouched (the controller rejects non-finite inputs before they get here).
+
+use serde::{Deserialize, Serialize};
+
+use crate::features::ActiveSet;
+use crate::trace::{TraceKind, Traces};
+
+/// SARSA(lambda) hyperparameters of one learner.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SarsaParams {
+    /// Learning rate alpha in (0, 1] (paper: 0.2).
+    pub alpha: f64,
+    /// Discount factor gamma in [0, 1] (paper: 0.99).
+    pub gamma: f64,
+    /// Trace decay lambda in [0, 1] (paper: 0.9 soccer, 0.95 mountain car).
+    pub lambda: f64,
+    /// Accumulating (default) or replacing traces.
+    pub trace: TraceKind,
+    /// Traces whose magnitude falls below this are dropped (default 1e-4, > 0).
+    pub trace_min: f64,
+    /// Initial weight of every feature and action. With normalised features this is the
+    /// initial Q exactly (paper: 0 Ind, 3 NeASh, -3/gamma CoSh).
+    pub initial_q: f64,
+}
+
+impl Default for SarsaParams {
+    fn default() -> Self {
+        Self {
+            alpha: 0.2,
+            gamma: 0.99,
+            lambda: 0.9,
+            trace: TraceKind::Accumulating,
+            trace_min: 1e-4,
+            initial_q: 0.0,
+        }
+    }
+}
+
+impl SarsaParams {
+    /// Checks the ranges; `Err` names the parameter.
+    pub fn validate(&self) -> Result<(), String> {
+        let checks = [
+            ("alpha", self.alpha, self.alpha > 0.0 && self.alpha <= 1.0),
+            ("gamma", self.gamma, (0.0..=1.0).contains(&self.gamma)),
+            ("lambda", self.lambda, (0.0..=1.0).contains(&self.lambda)),
+            ("trace_min", self.trace_min, self.trace_min > 0.0 && self.trace_min.is_finite()),
+            ("initial_q", self.initial_q, self.initial_q.is_finite()),
+        ];
+        match checks.iter().find(|c| !c.2) {
+            Some((name, v, _)) => Err(format!("{name} out of range: {v}")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// One SARSA(lambda) learner: weights (the policy) and traces (run state).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Learner {
+    params: SarsaParams,
+    n_features: usize,
+    n_actions: usize,
+    weights: Vec<f64>,
+    traces: Traces,
+}
+
+impl Learner {
+    /// A learner with every weight at `params.initial_q`.
+    pub fn new(params: SarsaParams, n_features: usize, n_actions: usize) -> Self {
+        Self {
+            params,
+            n_features,
+            n_actions,
+            weights: vec![params.initial_q; n_features * n_actions],
+            traces: Traces::new(n_features),
+        }
+    }
+
+    /// Hyperparameters.
+    pub fn params(&self) -> &SarsaParams {
+        &self.params
+    }
+
+    /// Number of features.
+    pub fn n_features(&self) -> usize {
+        self.n_features
+    }
+
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// The weights, feature-major (`n_features * n_actions`).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Replaces the weights; `false` (and nothing changed) on a length mismatch.
+    pub fn set_weights(&mut self, w: &[f64]) -> bool {
+        if w.len() != self.weights.len() {
+            return false;
+        }
+        self.weights.copy_from_slice(w);
+        true
+    }
+
+    /// The eligibility traces.
+    pub fn traces(&self) -> &Traces {
+        &self.traces
+    }
+
+    /// Replaces the traces (snapshot restore).
+    pub fn set_traces(&mut self, t: Traces) {
+        self.traces = t;
+    }
+
+    /// Drops every trace (episode end).
+    pub fn clear_traces(&mut self) {
+        self.traces.clear();
+    }
+
+    /// `q[a] = sum_j phi_j w[j, a]` for every action (`q.len() == n_actions`).
+    pub fn q_all(&self, s: &ActiveSet, q: &mut [f64]) {
+        q.iter_mut().for_each(|v| *v = 0.0);
+        for (&j, &phi) in s.idx.iter().zip(&s.phi) {
+            let row = &self.weights[j as usize * self.n_actions..][..self.n_actions];
+            for (qa, &w) in q.iter_mut().zip(row) {
+                *qa += phi * w;
+            }
+        }
+    }
+
+    /// `Q(s, a)`.
+    pub fn q(&self, s: &ActiveSet, a: usize) -> f64 {
+        s.idx
+            .iter()
+            .zip(&s.phi)
+            .map(|(&j, &phi)| phi * self.weights[j as usize * self.n_actions + a])
+            .sum()
+    }
+
+    /// One SARSA(lambda) update for `(s, a, r)` with `next_q = Some(Q(s', a'))`, or `None`
+    /// for a terminal `s'`. Returns the TD error; a non-finite one changes nothing but the
+    /// trace decay.
+    pub fn update(&mut self, s: &ActiveSet, a: usize, r: f64, next_q: Option<f64>) -> f64 {
+        let p = self.params;
+        let delta = r + next_q.map_or(0.0, |q| p.gamma * q) - self.q(s, a);
+        for (&j, &phi) in s.idx.iter().zip(&s.phi) {
+            if phi >= p.trace_min {
+                self.traces.visit(j, a as u32, phi, p.trace);
+            }
+        }
+        let step = if delta.is_finite() { p.alpha * delta } else { 0.0 };
+        let decay = p.gamma * p.lambda;
+        self.traces.apply_and_decay(&mut self.weights, self.n_actions, step, decay, p.trace_min);
+        delta
+    }
+
+    /// Bytes held by the weights and by the traces.
+    pub fn memory_bytes(&self) -> (usize, usize) {
+        (self.weights.capacity() * 8, self.traces.memory_bytes())
+    }
+}
+
+/// Index of the largest value, ties broken towards the lowest index (deterministic).
+pub fn argmax(q: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in q.iter().enumerate().skip(1) {
+        if v > q[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_hot(j: u32) -> ActiveSet {
+        let mut s = ActiveSet::default();
+        s.set(&[j], &[1.0]);
+        s
+    }
+
+    fn params(trace: TraceKind) -> SarsaParams {
+        SarsaParams { alpha: 0.5, gamma: 0.9, lambda: 0.8, trace, trace_min: 1e-9, initial_q: 0.0 }
+    }
+
+    /// A 3-state chain s0 -> s1 -> s2 (terminal), one action, r = 0, 0, then 1.
+    /// Hand computation with alpha 0.5, gamma 0.9, lambda 0.8 (gamma lambda = 0.72):
+    /// step 1: delta = 0 -> no change; e(s0) = 0.72.
+    /// step 2 (s1 -> terminal, r = 1): delta = 1; e(s1) = 1, e(s0) = 0.72;
+    ///   w(s1) = 0.5, w(s0) = 0.5 * 0.72 = 0.36.
+    #[test]
+    fn chain_update_by_hand() {
+        for kind in [TraceKind::Accumulating, TraceKind::Replacing] {
+            let mut l = Learner::new(params(kind), 3, 1);
+            let (s0, s1) = (one_hot(0), one_hot(1));
+            assert_eq!(l.update(&s0, 0, 0.0, Some(l.q(&s1, 0))), 0.0);
+            assert!((l.traces().entries()[0].value - 0.72).abs() < 1e-15);
+            let d = l.update(&s1, 0, 1.0, None);
+            assert_eq!(d, 1.0);
+            let w = l.weights();
+            assert!((w[0] - 0.36).abs() < 1e-15 && w[1] == 0.5 && w[2] == 0.0, "{w:?}");
+        }
+    }
+
+    /// Revisiting a state: s0 -> s0 (r = 1) -> terminal (r = 0), w0 = 0 initially.
+    /// step 1: delta = 1 + 0.9 * 0 - 0 = 1; e = 1; w = 0.5; e = 0.72.
+    /// step 2 (terminal, r = 0): delta = 0 - 0.5 = -0.5;
+    ///   accumulating e = 1.72, w = 0.5 - 0.25 * 1.72 = 0.07;
+    ///   replacing    e = 1,    w = 0.5 - 0.25       = 0.25.
+    #[test]
+    fn revisit_distinguishes_trace_kinds() {
+        for (kind, want) in [(TraceKind::Accumulating, 0.07), (TraceKind::Replacing, 0.25)] {
+            let mut l = Learner::new(params(kind), 1, 1);
+            let s = one_hot(0);
+            let d1 = l.update(&s, 0, 1.0, Some(l.q(&s, 0)));
+            assert_eq!(d1, 1.0);
+            assert_eq!(l.weights()[0], 0.5);
+            let d2 = l.update(&s, 0, 0.0, None);
+            assert_eq!(d2, -0.5);
+            assert!((l.weights()[0] - want).abs() < 1e-15, "{kind:?}: {}", l.weights()[0]);
+        }
+    }
+
+    #[test]
+    fn q_all_is_sum_of_rows() {
+        let mut l = Learner::new(SarsaParams::default(), 3, 2);
+        assert!(l.set_weights(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
+        let mut s = ActiveSet::default();
+        s.set(&[0, 2], &[0.25, 0.75]);
+        let mut q = [0.0; 2];
+        l.q_all(&s, &mut q);
+        assert_eq!(q, [0.25 + 3.75, 0.5 + 4.5]);
+        assert_eq!(l.q(&s, 1), q[1]);
+        assert_eq!(argmax(&[1.0, 3.0, 3.0, 2.0]), 1);
+        assert!(!l.set_weights(&[0.0]));
+    }
+
+    #[test]
+    fn nan_reward_leaves_weights() {
+        let mut l = Learner::new(SarsaParams::default(), 2, 2);
+        let s = one_hot(1);
+        let before = l.weights().to_vec();
+        let d = l.update(&s, 1, f64::NAN, None);
+        assert!(d.is_nan());
+        assert_eq!(l.weights(), &before[..]);
+    }
+
+    /// Learning sanity: a 5-state corridor, actions left/right, -1 per step, terminal at the
+    /// right end. Greedy SARSA(lambda) with optimistic initial Q 0 learns "right" everywhere.
+    #[test]
+    fn learns_corridor() {
+        let mut l = Learner::new(
+            SarsaParams { initial_q: 0.0, ..SarsaParams::default() },
+            5,
+            2,
+        );
+        let mut q = [0.0; 2];
+        for _ in 0..50 {
+            let mut s = 0usize;
+            l.q_all(&one_hot(s as u32), &mut q);
+            let mut a = argmax(&q);
+            for _ in 0..200 {
+                let s2 = if a == 1 { s + 1 } else { s.saturating_sub(1) };
+                if s2 == 4 {
+                    l.update(&one_hot(s as u32), a, -1.0, None);
+                    break;
+                }
+                l.q_all(&one_hot(s2 as u32), &mut q);
+                let a2 = argmax(&q);
+                l.update(&one_hot(s as u32), a, -1.0, Some(q[a2]));
+                s = s2;
+                a = a2;
+            }
+            l.clear_traces();
+        }
+        for s in 0..4 {
+            l.q_all(&one_hot(s), &mut q);
+            assert_eq!(argmax(&q), 1, "state {s}: {q:?}");
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! The learning systems: M decentralized learners (Algorithm 1) or one centralized learner.
+//!
+//! Both keep, per learner, the pending `(s, a)` of the previous step (active features and
+//! action index). [`System::select`] picks the new actions and [`System::learn`] applies the
+//! SARSA(lambda) update of the pending pair with `Q(s', a')` of that selection.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::actions::{ActionSet, JointActions};
+use crate::config::{ControllerConfig, CrlReward, Scheme};
+use crate::features::{ActiveSet, FeatureMap, Features};
+use crate::sarsa::{argmax, Learner};
+use crate::transfer::{self, Draws, Selection};
+
+/// One learner with its view of the observation and its step buffers.
+#[derive(Clone, Debug)]
+pub(crate) struct Unit {
+    pub learner: Learner,
+    features: Features,
+    state: Vec<usize>,
+    /// Earlier unit with the same state and features, whose active set is reused.
+    share: Option<usize>,
+    x: Vec<f64>,
+    pub active: ActiveSet,
+    pub prev: ActiveSet,
+    q: Vec<f64>,
+    /// Action of the pending `(s, a)`, and `Q(s', a')` of the latest selection.
+    pub action: usize,
+    pub prev_action: usize,
+    q_next: f64,
+}
+
+impl Unit {
+    fn new(
+        learner: Learner,
+        features: Features,
+        state: Vec<usize>,
+        share: Option<usize>,
+    ) -> Self {
+        let n = learner.n_actions();
+        Self {
+            learner,
+            features,
+            x: vec![0.0; state.len()],
+            state,
+            share,
+            active: ActiveSet::default(),
+            prev: ActiveSet::default(),
+            q: vec![0.0; n],
+            action: 0,
+            prev_action: 0,
+            q_next: 0.0,
+        }
+    }
+}
+
+/// Per-step inputs of a selection.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepCtx {
+    pub scheme: Scheme,
+    pub epsilon: f64,
+    pub beta: f64,
+    pub synchronized: bool,
+    /// False: greedy only (no exploration, no transfer).
+    pub explore: bool,
+}
+
+/// DRL (one unit per agent) or CRL (one unit over the joint actions).
+#[derive(Clone, Debug)]
+pub(crate) struct System {
+    pub units: Vec<Unit>,
+    sets: Vec<ActionSet>,
+    rho: Vec<f64>,
+    joint: Option<JointActions>,
+    crl_reward: CrlReward,
+    split: Vec<usize>,
+}
+
+impl System {
+    /// Builds the learners of a validated configuration.
+    pub fn new(c: &ControllerConfig) -> Self {
+        let sets: Vec<ActionSet> = c.agents.iter().map(|a| a.actions).collect();
+        let rho = c.agents.iter().map(|a| a.rho).collect();
+        let mut units: Vec<Unit> = Vec::new();
+        let (joint, crl_reward) = match (&c.crl, c.scheme) {
+            (Some(crl), Scheme::Crl) => {
+                let joint = JointActions::new(&sets).expect("validated joint set");
+                let f = crl.features.build();
+                let l = Learner::new(crl.sarsa, f.len(), joint.len());
+                units.push(Unit::new(l, f, crl.state.clone(), None));
+                (Some(joint), crl.reward)
+            }
+            _ => {
+                for a in &c.agents {
+                    let f = a.features.build();
+                    let share = c
+                        .agents
+                        .iter()
+                        .take(units.len())
+                        .position(|b| b.state == a.state && b.features == a.features);
+                    let l = Learner::new(a.sarsa, f.len(), a.actions.count);
+                    units.push(Unit::new(l, f, a.state.clone(), share));
+                }
+                (None, CrlReward::Mean)
+            }
+        };
+        let split = vec![0; sets.len()];
+        Self { units, sets, rho, joint, crl_reward, split }
+    }
+
+    fn features(&mut self, obs: &[f64]) {
+        for m in 0..self.units.len() {
+            if let Some(k) = self.units[m].share {
+                let (head, tail) = self.units.split_at_mut(m);
+                let src = &head[k].active;
+                tail[0].active.set(&src.idx, &src.phi);
+            } else {
+                let u = &mut self.units[m];
+                for (x, &i) in u.x.iter_mut().zip(&u.state) {
+                    *x = obs[i];
+                }
+                u.features.active(&u.x, &mut u.active);
+            }
+        }
+    }
+
+    /// Selects the actions for `obs` and writes their values into `out` (one per agent).
+    /// `source` holds the source's action per agent when the scheme needs it.
+    pub fn select(
+        &mut self,
+        obs: &[f64],
+        source: &[f64],
+        ctx: &StepCtx,
+        rng: &mut ChaCha8Rng,
+        out: &mut [f64],
+    ) {
+        self.features(obs);
+        let scheme = if ctx.explore { ctx.scheme } else { Scheme::Ind };
+        let epsilon = if ctx.explore { ctx.epsilon } else { 0.0 };
+        if let Some(joint) = &self.joint {
+            let u = &mut self.units[0];
+            let d = Draws::sample(Scheme::Crl, rng);
+            let n = joint.len();
+            let mut greedy_done = false;
+            let a = if d.u_e < epsilon {
+                rng.gen_range(0..n)
+            } else {
+                u.learner.q_all(&u.active, &mut u.q);
+                greedy_done = true;
+                argmax(&u.q)
+            };
+            u.q_next = if greedy_done { u.q[a] } else { u.learner.q(&u.active, a) };
+            u.action = a;
+            joint.split(a, &mut self.split);
+            for ((o, s), &i) in out.iter_mut().zip(&self.sets).zip(&self.split) {
+                *o = s.value(i);
+            }
+            return;
+        }
+        let shared = (ctx.synchronized && ctx.explore).then(|| Draws::sample(scheme, rng));
+        for (m, u) in self.units.iter_mut().enumerate() {
+            let d = match shared {
+                Some(d) => d,
+                None if ctx.explore => Draws::sample(scheme, rng),
+                None => Draws { u_e: 1.0, ..Draws::default() },
+            };
+            let sel = Selection {
+                scheme,
+                epsilon,
+                beta: ctx.beta,
+                rho: self.rho[m],
+                source: source.get(m).copied().unwrap_or(0.0),
+            };
+            let mut greedy_done = false;
+            let (learner, active, q) = (&u.learner, &u.active, &mut u.q);
+            let a = transfer::select(&sel, &d, &self.sets[m], rng, || {
+                learner.q_all(active, q);
+                greedy_done = true;
+                argmax(q)
+            });
+            u.q_next = if greedy_done { u.q[a] } else { u.learner.q(&u.active, a) };
+            u.action = a;
+            out[m] = self.sets[m].value(a);
+        }
+    }
+
+    /// SARSA(lambda) update of every learner's pending `(s, a)`: with `Q(s', a')` of the
+    /// last [`select`](Self::select), or terminal when `terminal`.
+    pub fn learn(&mut self, rewards: &[f64], terminal: bool) {
+        if self.joint.is_some() {
+            let r = match self.crl_reward {
+                CrlReward::Mean => rewards.iter().sum::<f64>() / rewards.len() as f64,
+                CrlReward::Agent(i) => rewards[i],
+            };
+            let u = &mut self.units[0];
+            u.learner.update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
+            return;
+        }
+        for (u, &r) in self.units.iter_mut().zip(rewards) {
+            u.learner.update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
+        }
+    }
+
+    /// Makes the latest selection the pending `(s, a)`.
+    pub fn commit(&mut self) {
+        for u in &mut self.units {
+            std::mem::swap(&mut u.active, &mut u.prev);
+            u.prev_action = u.action;
+        }
+    }
+
+    /// Drops every trace.
+    pub fn clear_traces(&mut self) {
+        self.units.iter_mut().for_each(|u| u.learner.clear_traces());
+    }
+}

@@ -1,0 +1,249 @@
+//! The robot bridge: the robot's state in, a policy, walk commands out, and a watchdog.
+//!
+//! [`BridgeCore`] is the whole logic as a pure state machine; [`Bridge`] wires it to zenoh:
+//! a subscriber on `naodrl/<robot>/state` feeds [`BridgeCore::on_payload`], a timer thread
+//! calls [`BridgeCore::on_tick`] four times per period, every command goes out on
+//! `naodrl/<robot>/cmd/walk` (and, with [`BridgeConfig::ros2_twist`], as a ROS 2 Twist), and
+//! a liveliness token `naodrl/<robot>/alive/bridge` announces the bridge.
+
+mod core;
+mod params;
+
+pub use self::core::{BridgeCore, BridgeStats, Decision, DropReason, Tick};
+pub use params::{BridgeParams, WalkLimits};
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::Wait;
+
+use crate::{keys, twist, LcmMessage, LinkError, LinkSession, RobotState, WalkCommand};
+
+/// What the bridge asks for a command.
+pub trait CommandPolicy {
+    /// The walk command `[vx, vy, vtheta]` (mm/s, mm/s, deg/s) for a validated state.
+    fn command(&mut self, state: &RobotState) -> [f64; 3];
+}
+
+impl<F: FnMut(&RobotState) -> [f64; 3]> CommandPolicy for F {
+    fn command(&mut self, state: &RobotState) -> [f64; 3] {
+        self(state)
+    }
+}
+
+/// Microseconds since the Unix epoch, the clock of `utime`.
+pub fn now_us() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| i64::try_from(d.as_micros()).unwrap_or(i64::MAX))
+        .unwrap_or(0)
+}
+
+/// Where and how a bridge runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BridgeConfig {
+    /// The robot id (the `<robot>` of the keys).
+    pub robot: String,
+    /// The core's parameters.
+    pub params: BridgeParams,
+    /// Also publish each command as a CDR `geometry_msgs/Twist` on this key (`--ros2-twist`).
+    pub ros2_twist: Option<String>,
+}
+
+impl BridgeConfig {
+    /// Default parameters for `robot`, no ROS 2 output.
+    pub fn new(robot: &str) -> Self {
+        Self {
+            robot: robot.to_owned(),
+            params: BridgeParams::default(),
+            ros2_twist: None,
+        }
+    }
+}
+
+/// A boxed policy, so that a running [`Bridge`] need not be generic.
+struct BoxedPolicy(Box<dyn CommandPolicy + Send>);
+
+impl CommandPolicy for BoxedPolicy {
+    fn command(&mut self, state: &RobotState) -> [f64; 3] {
+        self.0.command(state)
+    }
+}
+
+type Core = BridgeCore<BoxedPolicy>;
+
+struct Outputs {
+    walk: zenoh::pubsub::Publisher<'static>,
+    twist: Option<zenoh::pubsub::Publisher<'static>>,
+}
+
+impl Outputs {
+    fn send(&self, cmd: &WalkCommand) {
+        // Errors here are counted nowhere else; a failed put on a live session is a
+        // transport fault, reported on stderr.
+        match cmd.encode() {
+            Ok(bytes) => {
+                if let Err(e) = self.walk.put(bytes).wait() {
+                    eprintln!("naodrl-link bridge: walk command put failed: {e}");
+                }
+            }
+            Err(e) => eprintln!("naodrl-link bridge: walk command encode failed: {e}"),
+        }
+        if let Some(p) = &self.twist {
+            if let Err(e) = p.put(twist::twist_cdr(cmd).to_vec()).wait() {
+                eprintln!("naodrl-link bridge: twist put failed: {e}");
+            }
+        }
+    }
+}
+
+fn lock(core: &Mutex<Core>) -> MutexGuard<'_, Core> {
+    // A panic inside a policy poisons the lock; the core's state stays consistent (every
+    // update is a few plain assignments), so keep going.
+    core.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A running bridge. Dropping it (or [`Bridge::stop`]) stops the timer and undeclares
+/// everything.
+pub struct Bridge {
+    core: Arc<Mutex<Core>>,
+    running: Arc<AtomicBool>,
+    ticker: Option<JoinHandle<()>>,
+    _subscriber: zenoh::pubsub::Subscriber<()>,
+    _token: zenoh::liveliness::LivelinessToken,
+}
+
+impl std::fmt::Debug for Bridge {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Bridge").field("stats", &self.stats()).finish()
+    }
+}
+
+fn publisher(
+    session: &zenoh::Session,
+    key: String,
+) -> Result<zenoh::pubsub::Publisher<'static>, LinkError> {
+    session
+        .declare_publisher(key.clone())
+        .congestion_control(CongestionControl::Drop)
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(LinkError::zenoh(format!("declare publisher {key}")))
+}
+
+impl Bridge {
+    /// Starts a bridge on `session` with `policy`.
+    pub fn start<P: CommandPolicy + Send + 'static>(
+        session: &LinkSession,
+        config: &BridgeConfig,
+        policy: P,
+    ) -> Result<Self, LinkError> {
+        let s = session.session();
+        let outputs = Arc::new(Outputs {
+            walk: publisher(s, keys::walk_command(&config.robot)?)?,
+            twist: match &config.ros2_twist {
+                Some(key) => Some(publisher(s, key.clone())?),
+                None => None,
+            },
+        });
+        let policy = BoxedPolicy(Box::new(policy));
+        let core = Arc::new(Mutex::new(BridgeCore::new(
+            &config.robot,
+            config.params,
+            policy,
+            now_us(),
+        )));
+        let state_key = keys::state(&config.robot)?;
+        let subscriber = {
+            let core = Arc::clone(&core);
+            let outputs = Arc::clone(&outputs);
+            s.declare_subscriber(state_key.clone())
+                .callback(move |sample| {
+                    let bytes = sample.payload().to_bytes();
+                    let decision = lock(&core).on_payload(&bytes, now_us());
+                    match decision {
+                        Decision::Command(cmd) => outputs.send(&cmd),
+                        Decision::Drop(DropReason::Malformed(e)) => {
+                            eprintln!("naodrl-link bridge: malformed state dropped: {e}");
+                        }
+                        Decision::Drop(_) => {}
+                    }
+                })
+                .wait()
+                .map_err(LinkError::zenoh(format!("declare subscriber {state_key}")))?
+        };
+        let token_key = keys::alive_bridge(&config.robot)?;
+        let token = s
+            .liveliness()
+            .declare_token(token_key.clone())
+            .wait()
+            .map_err(LinkError::zenoh(format!("declare token {token_key}")))?;
+        let running = Arc::new(AtomicBool::new(true));
+        let ticker = {
+            let core = Arc::clone(&core);
+            let running = Arc::clone(&running);
+            let robot = config.robot.clone();
+            let tick = Duration::from_secs_f64((config.params.period_s / 4.0).clamp(1e-3, 1.0));
+            std::thread::Builder::new()
+                .name(format!("naodrl-bridge-{robot}"))
+                .spawn(move || {
+                    while running.load(Ordering::Relaxed) {
+                        std::thread::sleep(tick);
+                        let t = lock(&core).on_tick(now_us());
+                        match t {
+                            Tick::Idle => {}
+                            Tick::WatchdogFired(cmd) => {
+                                eprintln!(
+                                    "naodrl-link bridge {robot}: no fresh state for {} s, \
+                                     commanding zero",
+                                    lock(&core).params().watchdog_s
+                                );
+                                outputs.send(&cmd);
+                            }
+                            Tick::Zero(cmd) => outputs.send(&cmd),
+                        }
+                    }
+                })
+                .map_err(|source| LinkError::Io {
+                    path: "bridge timer thread".into(),
+                    source,
+                })?
+        };
+        Ok(Self {
+            core,
+            running,
+            ticker: Some(ticker),
+            _subscriber: subscriber,
+            _token: token,
+        })
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> BridgeStats {
+        lock(&self.core).stats()
+    }
+
+    /// Stops the timer and undeclares the subscriber, publishers and token.
+    pub fn stop(mut self) {
+        self.halt();
+    }
+
+    fn halt(&mut self) {
+        self.running.store(false, Ordering::Relaxed);
+        if let Some(t) = self.ticker.take() {
+            // The thread only sleeps and ticks; it cannot panic but through a policy-free
+            // path, so a join error carries nothing to report.
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Bridge {
+    fn drop(&mut self) {
+        self.halt();
+    }
+}

@@ -1,0 +1,78 @@
+/// The walk's velocity limits; commands are clamped into them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkLimits {
+    /// Forward speed range, mm/s (kicking: 0..120).
+    pub vx: [f64; 2],
+    /// Sideways speed range, mm/s (kicking: -70..70).
+    pub vy: [f64; 2],
+    /// Turn rate range, deg/s (kicking: -30..30).
+    pub vtheta: [f64; 2],
+}
+
+impl Default for WalkLimits {
+    /// The in-walk kicking limits.
+    fn default() -> Self {
+        Self::KICKING
+    }
+}
+
+impl WalkLimits {
+    /// In-walk kicking: vx 0..120 mm/s, vy -70..70 mm/s, vtheta -30..30 deg/s.
+    pub const KICKING: Self = Self {
+        vx: [0.0, 120.0],
+        vy: [-70.0, 70.0],
+        vtheta: [-30.0, 30.0],
+    };
+    /// Ball dribbling: vx 0..100 mm/s, vy -40..40 mm/s, vtheta -40..40 deg/s.
+    pub const DRIBBLING: Self = Self {
+        vx: [0.0, 100.0],
+        vy: [-40.0, 40.0],
+        vtheta: [-40.0, 40.0],
+    };
+
+    /// Clamps a finite `[vx, vy, vtheta]` into the limits; returns it and whether any
+    /// component moved.
+    pub fn clamp(&self, v: [f64; 3]) -> ([f64; 3], bool) {
+        let lims = [self.vx, self.vy, self.vtheta];
+        let mut out = v;
+        let mut moved = false;
+        for (x, [lo, hi]) in out.iter_mut().zip(lims) {
+            let c = x.max(lo).min(hi);
+            moved |= c != *x;
+            *x = c;
+        }
+        (out, moved)
+    }
+}
+
+/// Bridge parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BridgeParams {
+    /// Control period, s (soccer: 0.2).
+    pub period_s: f64,
+    /// Watchdog: with no fresh state for this long the bridge commands zero, s (default
+    /// 4 periods = 0.8 s; twist_mux and diff_drive_controller use 0.5 s).
+    pub watchdog_s: f64,
+    /// A state older than this (its `utime` against the bridge's clock) is late and dropped,
+    /// s (default 0.8; `f64::INFINITY` when the clocks are not synchronised).
+    pub max_state_age_s: f64,
+    /// Time to live written into each command, ms (default 600: three periods).
+    pub command_ttl_ms: i32,
+    /// Largest plausible distance (rho, psi, odometry x and y), mm (default 20 000).
+    pub max_distance_mm: f64,
+    /// The walk's limits.
+    pub limits: WalkLimits,
+}
+
+impl Default for BridgeParams {
+    fn default() -> Self {
+        Self {
+            period_s: 0.2,
+            watchdog_s: 0.8,
+            max_state_age_s: 0.8,
+            command_ttl_ms: 600,
+            max_distance_mm: 20_000.0,
+            limits: WalkLimits::KICKING,
+        }
+    }
+}

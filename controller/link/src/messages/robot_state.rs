@@ -1,0 +1,77 @@
+use crate::lcm::fingerprint::{fingerprint, Dim, Member};
+use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
+
+/// `naodrl.robot_state_t`: what the robot perceives, once per control period.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RobotState {
+    /// Time stamp, us since the Unix epoch.
+    pub utime: i64,
+    /// Sequence number, +1 per message from one sender.
+    pub seq: i64,
+    /// The robot's name (the `<robot>` of the key expressions).
+    pub robot_id: String,
+    /// Robot-ball distance, mm.
+    pub rho: f64,
+    /// Ball bearing in the robot frame, deg.
+    pub gamma: f64,
+    /// Robot-ball-target alignment angle, deg.
+    pub phi: f64,
+    /// Ball-target distance, mm.
+    pub psi: f64,
+    /// Whether the ball is currently seen.
+    pub ball_seen: bool,
+    /// Odometry: x mm, y mm, theta deg.
+    pub odometry: [f64; 3],
+}
+
+impl RobotState {
+    /// The members of `robot_state_t.lcm`, in order.
+    pub const MEMBERS: &'static [Member] = &[
+        Member::scalar("utime", "int64_t"),
+        Member::scalar("seq", "int64_t"),
+        Member::scalar("robot_id", "string"),
+        Member::scalar("rho", "double"),
+        Member::scalar("gamma", "double"),
+        Member::scalar("phi", "double"),
+        Member::scalar("psi", "double"),
+        Member::scalar("ball_seen", "boolean"),
+        Member::array("odometry", "double", &[Dim::Const("3")]),
+    ];
+
+    /// The observation `[rho, gamma, phi, psi]` (mm, deg, deg, mm).
+    pub fn observation(&self) -> [f64; 4] {
+        [self.rho, self.gamma, self.phi, self.psi]
+    }
+}
+
+impl LcmMessage for RobotState {
+    const TYPE_NAME: &'static str = "naodrl.robot_state_t";
+    const FINGERPRINT: u64 = fingerprint(Self::MEMBERS);
+
+    fn encode_members(&self, w: &mut LcmWriter) -> Result<(), LcmError> {
+        w.put_i64(self.utime);
+        w.put_i64(self.seq);
+        w.put_str("robot_id", &self.robot_id)?;
+        w.put_f64(self.rho);
+        w.put_f64(self.gamma);
+        w.put_f64(self.phi);
+        w.put_f64(self.psi);
+        w.put_bool(self.ball_seen);
+        w.put_f64s(&self.odometry);
+        Ok(())
+    }
+
+    fn decode_members(r: &mut LcmReader<'_>) -> Result<Self, LcmError> {
+        Ok(Self {
+            utime: r.get_i64()?,
+            seq: r.get_i64()?,
+            robot_id: r.get_string()?,
+            rho: r.get_f64()?,
+            gamma: r.get_f64()?,
+            phi: r.get_f64()?,
+            psi: r.get_f64()?,
+            ball_seen: r.get_bool()?,
+            odometry: r.get_f64_array()?,
+        })
+    }
+}

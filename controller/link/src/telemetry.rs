@@ -1,0 +1,97 @@
+//! Telemetry of a learning run: step samples on `naodrl/<run>/telemetry` and episode
+//! summaries on `naodrl/<run>/episode`.
+//!
+//! Steps are decimated (every Nth step is published) and sent with congestion control
+//! `Drop`, so a slow listener never slows learning down. Episode summaries are rare and sent
+//! with `Block`, so none is lost while the link is up.
+
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::Wait;
+
+use crate::{keys, EpisodeSummary, LcmMessage, LinkError, LinkSession, StepTelemetry};
+
+/// Publishes one run's telemetry.
+pub struct TelemetryPublisher {
+    run: String,
+    decimation: u64,
+    seen: u64,
+    published: u64,
+    steps: zenoh::pubsub::Publisher<'static>,
+    episodes: zenoh::pubsub::Publisher<'static>,
+}
+
+impl std::fmt::Debug for TelemetryPublisher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TelemetryPublisher")
+            .field("run", &self.run)
+            .field("decimation", &self.decimation)
+            .field("seen", &self.seen)
+            .field("published", &self.published)
+            .finish()
+    }
+}
+
+impl TelemetryPublisher {
+    /// A publisher for run `run` that publishes every `decimation`-th step (0 counts as 1).
+    pub fn new(session: &LinkSession, run: &str, decimation: u32) -> Result<Self, LinkError> {
+        let s = session.session();
+        let step_key = keys::telemetry(run)?;
+        let episode_key = keys::episode(run)?;
+        let steps = s
+            .declare_publisher(step_key.clone())
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::DataLow)
+            .wait()
+            .map_err(LinkError::zenoh(format!("declare publisher {step_key}")))?;
+        let episodes = s
+            .declare_publisher(episode_key.clone())
+            .congestion_control(CongestionControl::Block)
+            .priority(Priority::Data)
+            .wait()
+            .map_err(LinkError::zenoh(format!("declare publisher {episode_key}")))?;
+        Ok(Self {
+            run: run.to_owned(),
+            decimation: u64::from(decimation.max(1)),
+            seen: 0,
+            published: 0,
+            steps,
+            episodes,
+        })
+    }
+
+    /// The run id.
+    pub fn run(&self) -> &str {
+        &self.run
+    }
+
+    /// Offers one step; publishes it if it is the first of its group of `decimation`.
+    /// Returns whether it was published.
+    pub fn step(&mut self, msg: &StepTelemetry) -> Result<bool, LinkError> {
+        let due = self.seen % self.decimation == 0;
+        self.seen += 1;
+        if !due {
+            return Ok(false);
+        }
+        let bytes = msg.encode()?;
+        self.steps
+            .put(bytes)
+            .wait()
+            .map_err(LinkError::zenoh("put step telemetry"))?;
+        self.published += 1;
+        Ok(true)
+    }
+
+    /// Publishes an episode summary.
+    pub fn episode(&self, msg: &EpisodeSummary) -> Result<(), LinkError> {
+        let bytes = msg.encode()?;
+        self.episodes
+            .put(bytes)
+            .wait()
+            .map_err(LinkError::zenoh("put episode summary"))
+    }
+
+    /// Steps offered and steps published so far.
+    pub fn counts(&self) -> (u64, u64) {
+        (self.seen, self.published)
+    }
+}

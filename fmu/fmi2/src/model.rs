@@ -1,0 +1,106 @@
+//! The [`Model`] trait a model crate implements, and the data it returns.
+
+use std::path::PathBuf;
+
+use crate::ffi::Status;
+use crate::values::Values;
+use crate::variable::Variable;
+
+/// `DefaultExperiment` of the model description.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DefaultExperiment {
+    /// Start time (s).
+    pub start_time: f64,
+    /// Stop time (s).
+    pub stop_time: f64,
+    /// Communication step size (s).
+    pub step_size: f64,
+}
+
+/// The header of the model description.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelInfo {
+    /// `modelName`.
+    pub name: String,
+    /// `modelIdentifier`: the binary's name without extension, e.g. `"NaoPlant"`.
+    pub identifier: String,
+    /// `guid`, e.g. `"{8c4e810f-3df3-4a00-8276-176fa3c9f000}"`; checked at instantiate.
+    pub guid: String,
+    /// `description`.
+    pub description: String,
+    /// `author`.
+    pub author: String,
+    /// `version`.
+    pub version: String,
+    /// `generationTool`.
+    pub generation_tool: String,
+    /// `DefaultExperiment`.
+    pub default_experiment: Option<DefaultExperiment>,
+}
+
+/// Where the model runs: resources and instance name, and a logger for its constructor.
+pub struct Environment<'a> {
+    /// The FMU's `resources` folder, decoded from the `fmuResourceLocation` URI.
+    pub resource_dir: Option<PathBuf>,
+    /// The instance name given at instantiate.
+    pub instance_name: &'a str,
+    pub(crate) sink: &'a dyn LogSink,
+}
+
+impl Environment<'_> {
+    /// Sends a message through the master's logger (category `logModel`).
+    pub fn log(&self, status: Status, message: &str) {
+        self.sink.log(status, "logModel", message);
+    }
+}
+
+/// Why a step did not complete.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StepError {
+    /// The model asks to end the simulation: `fmi2Discard`, and
+    /// `fmi2GetBooleanStatus(fmi2Terminated)` answers true.
+    Terminate(String),
+    /// The step failed: `fmi2Error`; only reset or free are useful afterwards.
+    Fail(String),
+}
+
+/// A model behind the FMI glue. The glue owns the [`Values`]; the model reads its parameters and
+/// inputs there and writes its outputs there. Optional capabilities default to "not allowed".
+pub trait Model: Sized + Send + 'static {
+    /// The model description header.
+    fn info() -> ModelInfo;
+
+    /// The variable table (served by the glue and written to `modelDescription.xml`).
+    fn variables() -> Vec<Variable>;
+
+    /// Builds the model at `fmi2ExitInitializationMode` from the parameters in `values`; it also
+    /// writes the outputs' initial values (`initial = calculated`) there.
+    fn new(values: &mut Values, env: &Environment) -> Result<Self, String>;
+
+    /// Advances from `time` to `time + step`: reads inputs from `values`, writes outputs.
+    fn do_step(&mut self, values: &mut Values, time: f64, step: f64) -> Result<(), StepError>;
+
+    /// Called at `fmi2Terminate`.
+    fn terminate(&mut self, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Whether the model implements [`Model::save`] and [`Model::load`]; it makes the FMU state
+    /// functions work and sets `canGetAndSetFMUstate` and `canSerializeFMUstate`.
+    const CAN_SAVE: bool = false;
+
+    /// The model's internal state as bytes (the glue saves the [`Values`] itself).
+    fn save(&self) -> Result<Vec<u8>, String> {
+        Err("saving the model state is not supported by this model".into())
+    }
+
+    /// Rebuilds a model from [`Model::save`]'s bytes.
+    fn load(_values: &Values, _env: &Environment, _bytes: &[u8]) -> Result<Self, String> {
+        Err("loading a model state is not supported by this model".into())
+    }
+}
+
+/// Receives the glue's log messages (the C logger for an exported FMU, a buffer natively).
+pub(crate) trait LogSink: Send {
+    fn log(&self, status: Status, category: &str, message: &str);
+}

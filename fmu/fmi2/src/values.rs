@@ -1,0 +1,436 @@
+//! [`Values`]: the typed storage of every variable, owned by the glue and lent to the model.
+//!
+//! Lookup by value reference is a dense table per base type (O(1), no allocation), so a get or
+//! set on the happy path costs a few loads. The checked setters used by the glue validate every
+//! element (causality, finiteness, min/max, NUL bytes) before they store any.
+
+use std::ffi::{CStr, CString};
+use std::sync::Arc;
+
+use crate::variable::{check_table, Start, VarType, Variable};
+
+/// Value references above this are refused (the per-type lookup tables are dense).
+pub const MAX_VALUE_REFERENCE: u32 = 1 << 20;
+const NONE: u32 = u32::MAX;
+
+/// Handle of a Real variable: its value reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct RealRef(pub u32);
+/// Handle of an Integer variable: its value reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct IntegerRef(pub u32);
+/// Handle of a Boolean variable: its value reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct BooleanRef(pub u32);
+/// Handle of a String variable: its value reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct StringRef(pub u32);
+
+/// The variable table with its per-type lookup (shared by all copies of a [`Values`]).
+#[derive(Debug)]
+pub(crate) struct Table {
+    pub(crate) vars: Vec<Variable>,
+    /// Per type: value reference -> slot.
+    slot: [Vec<u32>; 4],
+    /// Per type: slot -> index into `vars`.
+    var_of: [Vec<u32>; 4],
+}
+
+fn type_index(t: VarType) -> usize {
+    match t {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
+}
+
+impl Table {
+    pub(crate) fn new(vars: Vec<Variable>) -> Result<Table, String> {
+        check_table(&vars)?;
+        let mut slot: [Vec<u32>; 4] = Default::default();
+        let mut var_of: [Vec<u32>; 4] = Default::default();
+        for (i, v) in vars.iter().enumerate() {
+            if v.vr >= MAX_VALUE_REFERENCE {
+                return Err(format!(
+                    "value reference {} of \"{}\" is above the supported {MAX_VALUE_REFERENCE}",
+                    v.vr, v.name
+                ));
+            }
+            let t = type_index(v.var_type);
+            let vr = v.vr as usize;
+            if slot[t].len() <= vr {
+                slot[t].resize(vr + 1, NONE);
+            }
+            slot[t][vr] = var_of[t].len() as u32;
+            var_of[t].push(i as u32);
+        }
+        Ok(Table { vars, slot, var_of })
+    }
+
+    #[inline]
+    fn slot(&self, t: VarType, vr: u32) -> Option<usize> {
+        match self.slot[type_index(t)].get(vr as usize) {
+            Some(&s) if s != NONE => Some(s as usize),
+            _ => None,
+        }
+    }
+
+    /// The variable with this type and value reference.
+    pub(crate) fn variable(&self, t: VarType, vr: u32) -> Option<&Variable> {
+        let s = self.slot(t, vr)?;
+        Some(&self.vars[self.var_of[type_index(t)][s] as usize])
+    }
+}
+
+/// Typed storage for every variable of a model, indexed by value reference.
+#[derive(Debug, Clone)]
+pub struct Values {
+    table: Arc<Table>,
+    reals: Vec<f64>,
+    integers: Vec<i32>,
+    booleans: Vec<bool>,
+    strings: Vec<CString>,
+}
+
+impl Values {
+    /// Storage for a table, every variable at its start value (0, false or "" without one).
+    pub fn new(vars: Vec<Variable>) -> Result<Values, String> {
+        let table = Arc::new(Table::new(vars)?);
+        let mut values = Values {
+            reals: vec![0.0; table.var_of[0].len()],
+            integers: vec![0; table.var_of[1].len()],
+            booleans: vec![false; table.var_of[2].len()],
+            strings: vec![CString::default(); table.var_of[3].len()],
+            table,
+        };
+        values.reset()?;
+        Ok(values)
+    }
+
+    /// Puts every variable back to its start value.
+    pub(crate) fn reset(&mut self) -> Result<(), String> {
+        let table = Arc::clone(&self.table);
+        for v in &table.vars {
+            let s = table.slot(v.var_type, v.vr).unwrap_or(0);
+            match &v.start {
+                Some(Start::Real(x)) => self.reals[s] = *x,
+                Some(Start::Integer(x)) => self.integers[s] = *x,
+                Some(Start::Boolean(x)) => self.booleans[s] = *x,
+                Some(Start::String(x)) => {
+                    self.strings[s] = CString::new(x.as_str())
+                        .map_err(|_| format!("start value of \"{}\" contains a NUL byte", v.name))?
+                }
+                None => match v.var_type {
+                    VarType::Real => self.reals[s] = 0.0,
+                    VarType::Integer => self.integers[s] = 0,
+                    VarType::Boolean => self.booleans[s] = false,
+                    VarType::String => self.strings[s] = CString::default(),
+                },
+            }
+        }
+        Ok(())
+    }
+
+    /// The variable table.
+    pub fn variables(&self) -> &[Variable] {
+        &self.table.vars
+    }
+
+    pub(crate) fn table(&self) -> &Table {
+        &self.table
+    }
+
+    /// A Real value (NaN for a handle that is not in the table).
+    #[inline]
+    pub fn real(&self, h: RealRef) -> f64 {
+        self.table.slot(VarType::Real, h.0).map_or(f64::NAN, |s| self.reals[s])
+    }
+    /// An Integer value (0 for a handle that is not in the table).
+    #[inline]
+    pub fn integer(&self, h: IntegerRef) -> i32 {
+        self.table.slot(VarType::Integer, h.0).map_or(0, |s| self.integers[s])
+    }
+    /// A Boolean value (false for a handle that is not in the table).
+    #[inline]
+    pub fn boolean(&self, h: BooleanRef) -> bool {
+        self.table.slot(VarType::Boolean, h.0).is_some_and(|s| self.booleans[s])
+    }
+    /// A String value ("" for a handle that is not in the table).
+    pub fn string(&self, h: StringRef) -> &str {
+        self.table
+            .slot(VarType::String, h.0)
+            .and_then(|s| self.strings[s].to_str().ok())
+            .unwrap_or("")
+    }
+
+    /// Sets a Real (the model side: no causality check; a handle not in the table writes nothing).
+    #[inline]
+    pub fn set_real(&mut self, h: RealRef, v: f64) {
+        if let Some(s) = self.table.slot(VarType::Real, h.0) {
+            self.reals[s] = v;
+        }
+    }
+    /// Sets an Integer (model side).
+    #[inline]
+    pub fn set_integer(&mut self, h: IntegerRef, v: i32) {
+        if let Some(s) = self.table.slot(VarType::Integer, h.0) {
+            self.integers[s] = v;
+        }
+    }
+    /// Sets a Boolean (model side).
+    #[inline]
+    pub fn set_boolean(&mut self, h: BooleanRef, v: bool) {
+        if let Some(s) = self.table.slot(VarType::Boolean, h.0) {
+            self.booleans[s] = v;
+        }
+    }
+    /// Sets a String (model side); a string with a NUL byte is cut at it.
+    pub fn set_string(&mut self, h: StringRef, v: &str) {
+        if let Some(s) = self.table.slot(VarType::String, h.0) {
+            let cut = v.split('\0').next().unwrap_or("");
+            self.strings[s] = CString::new(cut).unwrap_or_default();
+        }
+    }
+
+    fn unknown(t: VarType, vr: u32) -> String {
+        format!("unknown value reference {vr} for a {} variable", t.name())
+    }
+
+    /// Finds the variable, checks that the master may set it now.
+    #[inline]
+    fn check_settable(&self, t: VarType, vr: u32, initialized: bool) -> Result<(usize, &Variable), String> {
+        let s = self.table.slot(t, vr).ok_or_else(|| Self::unknown(t, vr))?;
+        let v = &self.table.vars[self.table.var_of[type_index(t)][s] as usize];
+        if !v.settable(initialized) {
+            return Err(format!(
+                "setting variable \"{}\" (vr {vr}, causality {}, variability {}) is not allowed{}",
+                v.name,
+                v.causality.name(),
+                v.variability.name(),
+                if initialized { " after initialization" } else { "" }
+            ));
+        }
+        Ok((s, v))
+    }
+
+    fn check_range(v: &Variable, x: f64) -> Result<(), String> {
+        if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+            return Err(format!(
+                "value {x} for variable \"{}\" (vr {}) is outside [{}, {}]",
+                v.name,
+                v.vr,
+                v.min.unwrap_or(f64::NEG_INFINITY),
+                v.max.unwrap_or(f64::INFINITY)
+            ));
+        }
+        Ok(())
+    }
+
+    /// The glue's checked Real set: all elements are validated before any is stored.
+    pub(crate) fn set_reals_checked(&mut self, vrs: &[u32], xs: &[f64], initialized: bool) -> Result<(), String> {
+        for (&vr, &x) in vrs.iter().zip(xs) {
+            let (_, v) = self.check_settable(VarType::Real, vr, initialized)?;
+            if !x.is_finite() {
+                return Err(format!("value {x} for variable \"{}\" (vr {vr}) is not finite", v.name));
+            }
+            Self::check_range(v, x)?;
+        }
+        for (&vr, &x) in vrs.iter().zip(xs) {
+            self.set_real(RealRef(vr), x);
+        }
+        Ok(())
+    }
+
+    /// The glue's checked Integer set.
+    pub(crate) fn set_integers_checked(&mut self, vrs: &[u32], xs: &[i32], initialized: bool) -> Result<(), String> {
+        for (&vr, &x) in vrs.iter().zip(xs) {
+            let (_, v) = self.check_settable(VarType::Integer, vr, initialized)?;
+            Self::check_range(v, f64::from(x))?;
+        }
+        for (&vr, &x) in vrs.iter().zip(xs) {
+            self.set_integer(IntegerRef(vr), x);
+        }
+        Ok(())
+    }
+
+    /// The glue's checked Boolean set.
+    pub(crate) fn set_booleans_checked(
+        &mut self,
+        vrs: &[u32],
+        xs: impl Fn(usize) -> bool,
+        initialized: bool,
+    ) -> Result<(), String> {
+        for &vr in vrs {
+            self.check_settable(VarType::Boolean, vr, initialized)?;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            self.set_boolean(BooleanRef(vr), xs(i));
+        }
+        Ok(())
+    }
+
+    /// The glue's checked String set; strings arrive as C strings.
+    pub(crate) fn set_strings_checked(&mut self, vrs: &[u32], xs: &[&CStr], initialized: bool) -> Result<(), String> {
+        for (&vr, x) in vrs.iter().zip(xs) {
+            let (_, v) = self.check_settable(VarType::String, vr, initialized)?;
+            if x.to_str().is_err() {
+                return Err(format!("value for variable \"{}\" (vr {vr}) is not UTF-8", v.name));
+            }
+        }
+        for (&vr, x) in vrs.iter().zip(xs) {
+            if let Some(s) = self.table.slot(VarType::String, vr) {
+                self.strings[s] = (*x).to_owned();
+            }
+        }
+        Ok(())
+    }
+
+    /// The glue's Real get: fails on the first unknown value reference.
+    pub(crate) fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.reals[self.table.slot(VarType::Real, vr).ok_or_else(|| Self::unknown(VarType::Real, vr))?];
+        }
+        Ok(())
+    }
+    /// The glue's Integer get.
+    pub(crate) fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> Result<(), String> {
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.integers
+                [self.table.slot(VarType::Integer, vr).ok_or_else(|| Self::unknown(VarType::Integer, vr))?];
+        }
+        Ok(())
+    }
+    /// The glue's Boolean get.
+    pub(crate) fn get_booleans(&self, vrs: &[u32], mut put: impl FnMut(usize, bool)) -> Result<(), String> {
+        for (i, &vr) in vrs.iter().enumerate() {
+            let s = self.table.slot(VarType::Boolean, vr).ok_or_else(|| Self::unknown(VarType::Boolean, vr))?;
+            put(i, self.booleans[s]);
+        }
+        Ok(())
+    }
+    /// The glue's String get, as C strings owned by the storage.
+    pub(crate) fn get_cstr(&self, vr: u32) -> Result<&CStr, String> {
+        let s = self.table.slot(VarType::String, vr).ok_or_else(|| Self::unknown(VarType::String, vr))?;
+        Ok(&self.strings[s])
+    }
+
+    /// Appends the values in a portable byte form (little endian, strings length-prefixed).
+    pub(crate) fn write_bytes(&self, out: &mut Vec<u8>) {
+        for x in &self.reals {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        for x in &self.integers {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out.extend(self.booleans.iter().map(|&b| u8::from(b)));
+        for s in &self.strings {
+            let b = s.as_bytes();
+            out.extend_from_slice(&(b.len() as u64).to_le_bytes());
+            out.extend_from_slice(b);
+        }
+    }
+
+    /// Reads what [`Values::write_bytes`] wrote, advancing `input`.
+    pub(crate) fn read_bytes(&mut self, input: &mut &[u8]) -> Result<(), String> {
+        let mut next = |n: usize| -> Result<&[u8], String> {
+            if input.len() < n {
+                return Err("the serialized state is truncated".into());
+            }
+            let (head, tail) = input.split_at(n);
+            *input = tail;
+            Ok(head)
+        };
+        let mut reals = self.reals.clone();
+        for x in &mut reals {
+            *x = f64::from_le_bytes(next(8)?.try_into().map_err(|_| "bad real")?);
+        }
+        let mut integers = self.integers.clone();
+        for x in &mut integers {
+            *x = i32::from_le_bytes(next(4)?.try_into().map_err(|_| "bad integer")?);
+        }
+        let booleans: Vec<bool> = next(self.booleans.len())?.iter().map(|&b| b != 0).collect();
+        let mut strings = Vec::with_capacity(self.strings.len());
+        for _ in 0..self.strings.len() {
+            let n = u64::from_le_bytes(next(8)?.try_into().map_err(|_| "bad length")?);
+            let n = usize::try_from(n).map_err(|_| "string length too large")?;
+            let s = CString::new(next(n)?).map_err(|_| "a serialized string contains a NUL byte")?;
+            strings.push(s);
+        }
+        self.reals = reals;
+        self.integers = integers;
+        self.booleans = booleans;
+        self.strings = strings;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> Vec<Variable> {
+        vec![
+            Variable::real("k", 0).parameter().start(2.0).min(0.0).max(10.0),
+            Variable::real("u", 7).input(),
+            Variable::real("y", 3).output(),
+            Variable::integer("n", 0).output(),
+            Variable::boolean("on", 1).tunable().start(true),
+            Variable::string("label", 2).parameter().start("hi"),
+        ]
+    }
+
+    #[test]
+    fn starts_and_model_side_access() {
+        let mut v = Values::new(table()).unwrap();
+        assert_eq!(v.real(RealRef(0)), 2.0);
+        assert!(v.boolean(BooleanRef(1)));
+        assert_eq!(v.string(StringRef(2)), "hi");
+        assert!(v.real(RealRef(5)).is_nan());
+        v.set_real(RealRef(3), 4.5);
+        v.set_integer(IntegerRef(0), -3);
+        assert_eq!(v.real(RealRef(3)), 4.5);
+        let mut out = [0; 1];
+        v.get_integers(&[0], &mut out).unwrap();
+        assert_eq!(out, [-3]);
+        v.reset().unwrap();
+        assert_eq!(v.real(RealRef(3)), 0.0);
+    }
+
+    #[test]
+    fn checked_sets_validate_everything_first() {
+        let mut v = Values::new(table()).unwrap();
+        let e = v.set_reals_checked(&[7, 0], &[1.0, 11.0], false).unwrap_err();
+        assert!(e.contains("\"k\" (vr 0)") && e.contains("outside"), "{e}");
+        assert_eq!(v.real(RealRef(7)), 0.0, "nothing stored on error");
+        let e = v.set_reals_checked(&[7], &[f64::NAN], false).unwrap_err();
+        assert!(e.contains("not finite"), "{e}");
+        let e = v.set_reals_checked(&[3], &[1.0], false).unwrap_err();
+        assert!(e.contains("causality output"), "{e}");
+        let e = v.set_reals_checked(&[0], &[1.0], true).unwrap_err();
+        assert!(e.contains("after initialization"), "{e}");
+        let e = v.set_reals_checked(&[99], &[1.0], true).unwrap_err();
+        assert!(e.contains("unknown value reference 99"), "{e}");
+        v.set_reals_checked(&[7, 0], &[1.5, 3.0], false).unwrap();
+        assert_eq!((v.real(RealRef(7)), v.real(RealRef(0))), (1.5, 3.0));
+        v.set_booleans_checked(&[1], |_| false, true).unwrap();
+        assert!(!v.boolean(BooleanRef(1)));
+    }
+
+    #[test]
+    fn bytes_round_trip_and_truncation_is_an_error() {
+        let mut v = Values::new(table()).unwrap();
+        v.set_real(RealRef(3), -0.125);
+        v.set_string(StringRef(2), "déjà vu");
+        let mut bytes = Vec::new();
+        v.write_bytes(&mut bytes);
+        let mut w = Values::new(table()).unwrap();
+        let mut input = bytes.as_slice();
+        w.read_bytes(&mut input).unwrap();
+        assert!(input.is_empty());
+        assert_eq!(w.real(RealRef(3)), -0.125);
+        assert_eq!(w.string(StringRef(2)), "déjà vu");
+        let mut short = &bytes[..bytes.len() - 1];
+        assert!(w.read_bytes(&mut short).is_err());
+    }
+}

@@ -1,0 +1,89 @@
+//! The world shared by the soccer tasks: one robot, one ball, a target, and one control
+//! period of the walk with the ball's reaction.
+
+use nalgebra::{Isometry2, Point2};
+use rand::Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::ball::{push, Ball, Push};
+use crate::observe::Observation;
+use crate::params::{RealismParams, SoccerParams, WalkParams};
+use crate::walk::Walk;
+
+/// The models a soccer step runs on.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Models<'a> {
+    pub soccer: &'a SoccerParams,
+    pub walk: &'a WalkParams,
+    pub realism: &'a RealismParams,
+}
+
+/// What the ball does when the robot reaches it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Contact {
+    /// Kicking: the first push ends the period (the task rolls the ball out).
+    Kick,
+    /// Dribbling: every push sets the ball's velocity and the ball rolls on.
+    Dribble,
+}
+
+/// Robot, ball and target.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(crate) struct SoccerWorld {
+    pub walk: Walk,
+    pub ball: Ball,
+    pub target: Point2<f64>,
+    /// Episode time in s.
+    pub time: f64,
+}
+
+impl SoccerWorld {
+    pub fn new(pose: Isometry2<f64>, ball: Point2<f64>, target: Point2<f64>) -> Self {
+        Self { walk: Walk::standing(pose), ball: Ball::at_rest(ball), target, time: 0.0 }
+    }
+
+    pub fn robot(&self) -> Point2<f64> {
+        Point2::from(self.walk.pose.translation.vector)
+    }
+
+    pub fn exact(&self) -> Observation {
+        Observation::exact(&self.walk.pose, &self.ball.pos, &self.target)
+    }
+
+    pub fn perceive<R: Rng>(&self, m: Models<'_>, rng: &mut R) -> Observation {
+        Observation::perceived(&self.walk.pose, &self.ball.pos, &self.target, m.soccer, m.realism, rng)
+    }
+
+    /// One control period with `action`. With [`Contact::Kick`] it returns the push, if any;
+    /// the robot is then stopped and the ball is left for the caller to roll.
+    pub fn advance<R: Rng>(&mut self, action: [f64; 3], m: Models<'_>, contact: Contact, rng: &mut R) -> Option<Push> {
+        let p = m.soccer;
+        self.walk.set_command(action, p, m.realism);
+        let v = self.walk.noisy_command(m.walk, m.realism, rng);
+        let dt = m.walk.period / f64::from(m.walk.substeps);
+        self.time += m.walk.period;
+        for _ in 0..m.walk.substeps {
+            self.walk.substep(v, dt, m.realism);
+            let robot = self.robot();
+            if (self.ball.pos - robot).norm() < p.push_radius {
+                let clip = p.noise_clip;
+                let mut draw = || (0.8 * p.noise * rng.sample::<f64, _>(StandardNormal)).clamp(-clip, clip);
+                let (n0, n1) = (draw(), draw());
+                let pushed = push(&robot, &self.walk.world_velocity(), &self.ball.pos, p, n0, n1);
+                self.ball.vel = pushed.velocity();
+                if contact == Contact::Kick {
+                    self.walk.stop();
+                    return Some(pushed);
+                }
+            }
+            self.ball.advance(dt, p.ball_decel);
+        }
+        None
+    }
+}
+
+/// A uniform draw in `[lo, hi]` that accepts `lo == hi`.
+pub(crate) fn uniform<R: Rng>(rng: &mut R, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * rng.gen::<f64>()
+}

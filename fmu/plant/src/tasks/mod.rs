@@ -1,0 +1,33 @@
+//! The tasks: inwalk kicking, ball dribbling and the 3D mountain car.
+
+mod dribbling;
+mod kicking;
+mod mountain_car;
+
+pub use dribbling::DribblingParams;
+pub use kicking::{KickReward, KickingParams};
+pub use mountain_car::MountainCarParams;
+
+pub(crate) use dribbling::Dribbling;
+pub(crate) use kicking::Kicking;
+pub(crate) use mountain_car::MountainCar;
+
+use crate::metrics::EndCause;
+
+/// What one task step produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TaskStep {
+    pub obs: [f64; 4],
+    pub rewards: [f64; 3],
+    pub end: Option<EndCause>,
+    /// Executed forward speed in mm/s (dribbling's %S_Fmax).
+    pub forward_speed: f64,
+    /// The step ended in the fault state (dribbling's %T_FS).
+    pub fault: bool,
+}
+
+impl TaskStep {
+    pub fn new(obs: [f64; 4], rewards: [f64; 3]) -> Self {
+        Self { obs, rewards, end: None, forward_speed: 0.0, fault: false }
+    }
+}

@@ -1,0 +1,264 @@
+//! The command line: flags only. Each subcommand hands its arguments to a library function.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// naodrl: decentralized RL for a NAO's walk, as FMI 2.0 FMUs, with a co-simulation master,
+/// an experiment runner and a zenoh robot bridge.
+#[derive(Debug, Parser)]
+#[command(name = "naodrl", version, about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// How the runner reaches the models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Via {
+    /// The same Rust models in-process, through the same FMI glue minus the C ABI.
+    #[default]
+    Native,
+    /// The packed FMUs, loaded with the fmi2 importer.
+    Fmu,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write DIR/DrlController.fmu and DIR/NaoPlant.fmu.
+    Pack {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Simulate any FMI 2.0 co-simulation FMU alone; the CSV has time first, then the outputs.
+    Simulate {
+        /// The FMU to simulate.
+        fmu: PathBuf,
+        /// Stop time in seconds.
+        #[arg(long)]
+        stop_time: f64,
+        /// Communication step size in seconds.
+        #[arg(long)]
+        step_size: f64,
+        /// Start time in seconds.
+        #[arg(long, default_value_t = 0.0)]
+        start_time: f64,
+        /// Input CSV: a `time` column, then one column per input variable, held between rows.
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Parameter start values, NAME=VALUE (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Output CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run a scenario: every scheme, every run, and the reports.
+    Run(RunArgs),
+    /// Hill-climb scheme parameters on our plant and write the best as a scenario file.
+    Tune {
+        /// Scenario file.
+        scenario: PathBuf,
+        /// The scheme to tune.
+        #[arg(long)]
+        scheme: String,
+        /// Parameters to climb, one dimension per try.
+        #[arg(long, value_delimiter = ',', default_value = "dec,rho")]
+        params: Vec<String>,
+        /// Runs per evaluation.
+        #[arg(long, default_value_t = 4)]
+        runs: usize,
+        /// Episodes per run (default: the scenario's).
+        #[arg(long)]
+        episodes: Option<usize>,
+        /// Hill-climbing passes over all parameters.
+        #[arg(long, default_value_t = 2)]
+        passes: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Base seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Where to write the tuned scenario.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Re-render the reports and plots of a finished run directory.
+    Plot {
+        /// A directory written by `naodrl run`.
+        dir: PathBuf,
+    },
+    /// Write the closed loop as an SSP file (both FMUs and their connections).
+    ExportSsp {
+        /// Scenario file.
+        scenario: PathBuf,
+        /// The scheme whose parameters the controller gets.
+        #[arg(long)]
+        scheme: Option<String>,
+        /// Output .ssp file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Measure per-step costs and memory: DRL vs CRL, plant, FMU vs native, bridge round trip.
+    Bench {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Steps measured per figure (after warm-up).
+        #[arg(long, default_value_t = 20_000)]
+        steps: usize,
+        /// Skip the zenoh round-trip measurement.
+        #[arg(long)]
+        no_bridge: bool,
+    },
+    /// The robot bridge: robot state in, the controller's walk command out, with a watchdog.
+    Robot(RobotArgs),
+    /// A stand-in robot: the plant behind the robot's keys.
+    RobotSim(RobotSimArgs),
+    /// Record what is heard on naodrl/** to an LCM log file.
+    Record {
+        /// Output LCM log file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Key expression to record.
+        #[arg(long, default_value = "naodrl/**")]
+        key: String,
+        /// Stop after this many seconds (default: until interrupted).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Zenoh JSON5 config (default: peer on loopback).
+        #[arg(long)]
+        zenoh_config: Option<PathBuf>,
+    },
+    /// Encode or decode one LCM message as JSON (for tests and debugging).
+    Msg {
+        /// encode (JSON on stdin, LCM bytes on stdout) or decode (the reverse).
+        #[arg(value_parser = ["encode", "decode"])]
+        direction: String,
+        /// Message type: robot_state, walk_command, step_telemetry, episode_summary.
+        kind: String,
+    },
+}
+
+/// Arguments of `naodrl run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Schemes to run (default: all of the scenario).
+    #[arg(long, value_delimiter = ',')]
+    pub schemes: Vec<String>,
+    /// Runs per scheme (default: the scenario's).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Episodes per run (default: the scenario's).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Base seed (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Native models or the packed FMUs.
+    #[arg(long, value_enum, default_value_t = Via::Native)]
+    pub via: Via,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Resume a stopped run from its checkpoints in DIR.
+    #[arg(long)]
+    pub resume: bool,
+    /// Publish per-step telemetry and episode summaries on zenoh.
+    #[arg(long)]
+    pub telemetry: bool,
+    /// Publish every Nth step's telemetry.
+    #[arg(long, default_value_t = 10)]
+    pub telemetry_decimation: u32,
+    /// Zenoh JSON5 config (default: peer on loopback).
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Episodes between checkpoints.
+    #[arg(long, default_value_t = 100)]
+    pub checkpoint_every: usize,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `naodrl robot`.
+#[derive(Debug, clap::Args)]
+pub struct RobotArgs {
+    /// Robot id (the key naodrl/<id>/...).
+    #[arg(long)]
+    pub robot: String,
+    /// Policy file to run (default: the kicking source alone).
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
+    /// Keep learning online with the task's reward.
+    #[arg(long)]
+    pub learn: bool,
+    /// Also publish each command as a CDR geometry_msgs/Twist on this key.
+    #[arg(long)]
+    pub ros2_twist: Option<String>,
+    /// Watchdog: zero command after this many seconds without fresh state.
+    #[arg(long, default_value_t = 0.8)]
+    pub timeout: f64,
+    /// Stop after this many seconds (default: until interrupted).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Zenoh JSON5 config (default: peer on loopback).
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Write the bridge's counters as JSON here on exit.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+}
+
+/// Arguments of `naodrl robot-sim`.
+#[derive(Debug, clap::Args)]
+pub struct RobotSimArgs {
+    /// Robot id.
+    #[arg(long)]
+    pub robot: String,
+    /// Task: kicking or dribbling.
+    #[arg(long, default_value = "kicking")]
+    pub task: String,
+    /// Step in real time (one control period per 0.2 s) instead of as fast as commands come.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Seed of the plant.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stop after this many episodes.
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Stop by itself when no valid command came for this long (s).
+    #[arg(long, default_value_t = 0.5)]
+    pub timeout: f64,
+    /// Injected loss probability on both directions.
+    #[arg(long, default_value_t = 0.0)]
+    pub loss: f64,
+    /// Injected delay (s), plus uniform jitter up to --jitter.
+    #[arg(long, default_value_t = 0.0)]
+    pub delay: f64,
+    /// Injected jitter (s).
+    #[arg(long, default_value_t = 0.0)]
+    pub jitter: f64,
+    /// Injected duplication probability.
+    #[arg(long, default_value_t = 0.0)]
+    pub duplicate: f64,
+    /// Zenoh JSON5 config (default: peer on loopback).
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Write per-episode metrics and gate counters as JSON here on exit.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+}
