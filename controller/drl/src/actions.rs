@@ -18,7 +18,11 @@ pub struct ActionSet {
 impl Default for ActionSet {
     /// The mountain car's {-1, 0, 1}.
     fn default() -> Self {
-        Self { min: -1.0, max: 1.0, count: 3 }
+        Self {
+            min: -1.0,
+            max: 1.0,
+            count: 3,
+        }
     }
 }
 
@@ -95,8 +99,13 @@ impl JointActions {
         if sets.is_empty() {
             return None;
         }
-        let len = sets.iter().try_fold(1usize, |n, s| n.checked_mul(s.count))?;
-        Some(Self { sets: sets.to_vec(), len })
+        let len = sets
+            .iter()
+            .try_fold(1usize, |n, s| n.checked_mul(s.count))?;
+        Some(Self {
+            sets: sets.to_vec(),
+            len,
+        })
     }
 
     /// Number of joint actions (kicking: 16 * 15 * 17 = 4080).
@@ -173,12 +182,12 @@ mod tests {
         assert_eq!(16 * 15 * 17, 4080);
         let mut idx = [0usize; 3];
         let mut seen = vec![false; joint.len()];
-        for j in 0..joint.len() {
+        for (j, seen) in seen.iter_mut().enumerate() {
             joint.split(j, &mut idx);
             assert!(idx[0] < 16 && idx[1] < 15 && idx[2] < 17);
             assert_eq!(joint.joint(&idx), Some(j));
-            assert!(!seen[j]);
-            seen[j] = true;
+            assert!(!*seen);
+            *seen = true;
         }
         assert_eq!(joint.joint(&[1, 2, 3]), Some((15 + 2) * 17 + 3));
         assert_eq!(joint.joint(&[16, 0, 0]), None);

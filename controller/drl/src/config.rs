@@ -61,7 +61,12 @@ pub struct ExplorationParams {
 
 impl Default for ExplorationParams {
     fn default() -> Self {
-        Self { epsilon0: 1.0, beta0: 1.0, decay: Decay::default(), synchronized: true }
+        Self {
+            epsilon0: 1.0,
+            beta0: 1.0,
+            decay: Decay::default(),
+            synchronized: true,
+        }
     }
 }
 
@@ -194,14 +199,20 @@ fn check_learner(
     features.validate()?;
     sarsa.validate()?;
     if state.len() != features.axes().len() {
-        return Err(format!("{} state indices for {} axes", state.len(), features.axes().len()));
+        return Err(format!(
+            "{} state indices for {} axes",
+            state.len(),
+            features.axes().len()
+        ));
     }
     if let Some(&i) = state.iter().find(|&&i| i >= obs_len) {
         return Err(format!("state index {i} >= obs_len {obs_len}"));
     }
-    let n = features.len().unwrap_or(usize::MAX);
+    let n = features.n_features().unwrap_or(usize::MAX);
     if !matches!(n.checked_mul(n_actions), Some(w) if w <= MAX_WEIGHTS) {
-        return Err(format!("{n} features x {n_actions} actions exceeds {MAX_WEIGHTS} weights"));
+        return Err(format!(
+            "{n} features x {n_actions} actions exceeds {MAX_WEIGHTS} weights"
+        ));
     }
     Ok(())
 }
@@ -213,7 +224,11 @@ impl ControllerConfig {
             return Err(ConfigError::NoAgents);
         }
         for (m, a) in self.agents.iter().enumerate() {
-            let fail = |reason: String| ConfigError::Agent { agent: m, name: a.name.clone(), reason };
+            let fail = |reason: String| ConfigError::Agent {
+                agent: m,
+                name: a.name.clone(),
+                reason,
+            };
             if !a.actions.is_valid() {
                 return Err(fail(format!("invalid action set {:?}", a.actions)));
             }
@@ -221,37 +236,60 @@ impl ControllerConfig {
                 return Err(fail(format!("rho must be > 0, got {}", a.rho)));
             }
             if self.scheme != Scheme::Crl {
-                check_learner(&a.state, &a.features, &a.sarsa, self.obs_len, a.actions.count)
-                    .map_err(fail)?;
+                check_learner(
+                    &a.state,
+                    &a.features,
+                    &a.sarsa,
+                    self.obs_len,
+                    a.actions.count,
+                )
+                .map_err(fail)?;
             }
         }
         let e = &self.exploration;
         for (name, v) in [("epsilon0", e.epsilon0), ("beta0", e.beta0)] {
             if !(0.0..=1.0).contains(&v) {
-                return Err(ConfigError::Exploration(format!("{name} = {v} not in [0, 1]")));
+                return Err(ConfigError::Exploration(format!(
+                    "{name} = {v} not in [0, 1]"
+                )));
             }
         }
         if !e.decay.is_valid() {
-            return Err(ConfigError::Exploration(format!("invalid decay {:?}", e.decay)));
+            return Err(ConfigError::Exploration(format!(
+                "invalid decay {:?}",
+                e.decay
+            )));
         }
         if self.scheme.needs_source() {
             match &self.source {
                 Some(s) if s.is_finite() => {}
-                _ => return Err(ConfigError::Source { scheme: self.scheme }),
+                _ => {
+                    return Err(ConfigError::Source {
+                        scheme: self.scheme,
+                    })
+                }
             }
             if self.agents.len() > 3 {
-                return Err(ConfigError::SourceOutputs { agents: self.agents.len() });
+                return Err(ConfigError::SourceOutputs {
+                    agents: self.agents.len(),
+                });
             }
         }
         if self.scheme == Scheme::Crl {
-            let c = self.crl.as_ref().ok_or_else(|| ConfigError::Crl("missing".into()))?;
+            let c = self
+                .crl
+                .as_ref()
+                .ok_or_else(|| ConfigError::Crl("missing".into()))?;
             let sets: Vec<ActionSet> = self.agents.iter().map(|a| a.actions).collect();
-            let joint = JointActions::new(&sets).ok_or_else(|| ConfigError::Crl("joint set overflows".into()))?;
+            let joint = JointActions::new(&sets)
+                .ok_or_else(|| ConfigError::Crl("joint set overflows".into()))?;
             check_learner(&c.state, &c.features, &c.sarsa, self.obs_len, joint.len())
                 .map_err(ConfigError::Crl)?;
             if let CrlReward::Agent(i) = c.reward {
                 if i >= self.agents.len() {
-                    return Err(ConfigError::Crl(format!("reward of agent {i} does not exist")));
+                    return Err(ConfigError::Crl(format!(
+                        "reward of agent {i} does not exist"
+                    )));
                 }
             }
         }

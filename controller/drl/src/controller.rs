@@ -139,7 +139,12 @@ impl Controller {
     }
 
     /// One control step, or the reason its inputs were rejected (nothing changed then).
-    pub fn try_step(&mut self, obs: &[f64], rewards: &[f64], done: bool) -> Result<&[f64], StepError> {
+    pub fn try_step(
+        &mut self,
+        obs: &[f64],
+        rewards: &[f64],
+        done: bool,
+    ) -> Result<&[f64], StepError> {
         self.check(obs, rewards)?;
         Ok(self.step_checked(obs, rewards, done))
     }
@@ -147,10 +152,16 @@ impl Controller {
     fn check(&self, obs: &[f64], rewards: &[f64]) -> Result<(), StepError> {
         let (no, nr) = (self.config.obs_len, self.config.agents.len());
         if obs.len() != no {
-            return Err(StepError::ObsLength { expected: no, found: obs.len() });
+            return Err(StepError::ObsLength {
+                expected: no,
+                found: obs.len(),
+            });
         }
         if rewards.len() != nr {
-            return Err(StepError::RewardLength { expected: nr, found: rewards.len() });
+            return Err(StepError::RewardLength {
+                expected: nr,
+                found: rewards.len(),
+            });
         }
         if let Some((index, &value)) = obs.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(StepError::NonFiniteObs { index, value });
@@ -172,7 +183,12 @@ impl Controller {
             self.pending = false;
             return &self.zero;
         }
-        if let Some(src) = self.config.source.as_ref().filter(|_| self.config.scheme.needs_source()) {
+        if let Some(src) = self
+            .config
+            .source
+            .as_ref()
+            .filter(|_| self.config.scheme.needs_source())
+        {
             let a = src.action(obs);
             for (s, v) in self.source.iter_mut().zip(a.iter()) {
                 *s = *v;
@@ -185,7 +201,8 @@ impl Controller {
             synchronized: self.config.exploration.synchronized,
             explore: self.learning || self.config.scheme == Scheme::SourceOnly,
         };
-        self.sys.select(obs, &self.source, &ctx, &mut self.rng, &mut self.out);
+        self.sys
+            .select(obs, &self.source, &ctx, &mut self.rng, &mut self.out);
         if learn {
             self.sys.learn(rewards, false);
         }
@@ -324,7 +341,9 @@ impl Controller {
             .map_err(|e| PolicyError::Config(e.to_string()))?;
         c.check_shapes(&file.tables)?;
         if state.units.len() != c.sys.units.len() {
-            return Err(PolicyError::Corrupt("run state does not match the tables".into()));
+            return Err(PolicyError::Corrupt(
+                "run state does not match the tables".into(),
+            ));
         }
         for ((u, t), s) in c.sys.units.iter_mut().zip(&file.tables).zip(&state.units) {
             u.learner.set_weights(&t.weights);
@@ -341,3 +360,7 @@ impl Controller {
         Ok(())
     }
 }
+
+#[cfg(test)]
+#[path = "controller_tests.rs"]
+mod tests;

@@ -36,7 +36,11 @@ pub struct Axis {
 
 impl Default for Axis {
     fn default() -> Self {
-        Self { min: 0.0, max: 1.0, count: 2 }
+        Self {
+            min: 0.0,
+            max: 1.0,
+            count: 2,
+        }
     }
 }
 
@@ -141,7 +145,7 @@ impl FeatureConfig {
         if let Some(i) = axes.iter().position(|a| !a.is_valid()) {
             return Err(format!("axis {i} is invalid: {:?}", axes[i]));
         }
-        if self.len().is_none() {
+        if self.n_features().is_none() {
             return Err("too many features".into());
         }
         if let FeatureConfig::Rbf(c) = self {
@@ -158,8 +162,11 @@ impl FeatureConfig {
     }
 
     /// Number of features (`None` on overflow or beyond `u32`).
-    pub fn len(&self) -> Option<usize> {
-        let n = self.axes().iter().try_fold(1usize, |n, a| n.checked_mul(a.count))?;
+    pub fn n_features(&self) -> Option<usize> {
+        let n = self
+            .axes()
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.count))?;
         (n <= u32::MAX as usize).then_some(n)
     }
 
@@ -167,7 +174,9 @@ impl FeatureConfig {
     pub fn build(&self) -> Features {
         match self {
             FeatureConfig::Rbf(c) => Features::Rbf(RbfGrid::new(c.clone())),
-            FeatureConfig::Tabular(c) => Features::Tabular(TabularGrid { axes: c.axes.clone() }),
+            FeatureConfig::Tabular(c) => Features::Tabular(TabularGrid {
+                axes: c.axes.clone(),
+            }),
         }
     }
 }
@@ -206,7 +215,7 @@ impl ActiveSet {
 /// A map from state vectors to active features.
 pub trait FeatureMap {
     /// Total number of features.
-    fn len(&self) -> usize;
+    fn n_features(&self) -> usize;
     /// Number of state components expected.
     fn dims(&self) -> usize;
     /// Writes the active features of `x` (length [`dims`](Self::dims), finite) into `out`.
@@ -244,7 +253,7 @@ fn position(a: &Axis, x: f64) -> (f64, f64) {
 }
 
 impl FeatureMap for RbfGrid {
-    fn len(&self) -> usize {
+    fn n_features(&self) -> usize {
         self.config.axes.iter().map(|a| a.count).product()
     }
 
@@ -300,7 +309,7 @@ pub struct TabularGrid {
 }
 
 impl FeatureMap for TabularGrid {
-    fn len(&self) -> usize {
+    fn n_features(&self) -> usize {
         self.axes.iter().map(|a| a.count).product()
     }
 
@@ -332,10 +341,10 @@ pub enum Features {
 }
 
 impl FeatureMap for Features {
-    fn len(&self) -> usize {
+    fn n_features(&self) -> usize {
         match self {
-            Features::Rbf(f) => f.len(),
-            Features::Tabular(f) => f.len(),
+            Features::Rbf(f) => f.n_features(),
+            Features::Tabular(f) => f.n_features(),
         }
     }
 
@@ -376,7 +385,7 @@ mod tests {
     #[test]
     fn rbf_matches_closed_form() {
         let g = kicking(Support::Dense, false);
-        assert_eq!(g.len(), 2145);
+        assert_eq!(g.n_features(), 2145);
         let x = [123.0, -17.0, 40.0];
         let mut out = ActiveSet::default();
         g.active(&x, &mut out);
@@ -385,10 +394,19 @@ mod tests {
         for (&j, &p) in out.idx.iter().zip(&out.phi) {
             let j = j as usize;
             let (k0, k1, k2) = (j / (11 * 13), (j / 13) % 11, j % 13);
-            let c = [k0 as f64 * h0, -70.0 + k1 as f64 * h1, -90.0 + k2 as f64 * h2];
+            let c = [
+                k0 as f64 * h0,
+                -70.0 + k1 as f64 * h1,
+                -90.0 + k2 as f64 * h2,
+            ];
             let s = [0.5 * h0, 0.5 * h1, 0.5 * h2];
-            let e: f64 = (0..3).map(|d| (x[d] - c[d]).powi(2) / (2.0 * s[d] * s[d])).sum();
-            assert!((p - (-e).exp()).abs() <= 1e-12 * (-e).exp().max(1e-300), "feature {j}");
+            let e: f64 = (0..3)
+                .map(|d| (x[d] - c[d]).powi(2) / (2.0 * s[d] * s[d]))
+                .sum();
+            assert!(
+                (p - (-e).exp()).abs() <= 1e-12 * (-e).exp().max(1e-300),
+                "feature {j}"
+            );
         }
         // The core at (0, 0, 90) of a state sitting on it has value 1.
         g.active(&[0.0, 0.0, 90.0], &mut out);
@@ -428,7 +446,11 @@ mod tests {
         let q = |g: &RbfGrid, x: &[f64]| {
             let mut out = ActiveSet::default();
             g.active(x, &mut out);
-            out.idx.iter().zip(&out.phi).map(|(&j, &p)| p * w[j as usize]).sum::<f64>()
+            out.idx
+                .iter()
+                .zip(&out.phi)
+                .map(|(&j, &p)| p * w[j as usize])
+                .sum::<f64>()
         };
         let (mut worst, mut worst_mid, mut worst_coarse) = (0.0f64, 0.0f64, 0.0f64);
         for _ in 0..2000 {
@@ -442,7 +464,9 @@ mod tests {
             worst_mid = worst_mid.max((q(&mid, &x) - qd).abs());
             worst_coarse = worst_coarse.max((q(&coarse, &x) - qd).abs());
         }
-        eprintln!("worst |Q sparse - Q dense|: r=2 {worst:e}, r=1.5 {worst_mid:e}, r=1 {worst_coarse:e}");
+        eprintln!(
+            "worst |Q sparse - Q dense|: r=2 {worst:e}, r=1.5 {worst_mid:e}, r=1 {worst_coarse:e}"
+        );
         assert!(worst < 1e-3, "sparse 1.5 error {worst}");
         assert!(worst_mid > 1e-3, "radius 1.5 error {worst_mid}");
         assert!(worst_coarse > worst_mid, "radius 1.0 error {worst_coarse}");
@@ -454,10 +478,13 @@ mod tests {
             axes: vec![Axis::new(0.0, 10.0, 5), Axis::new(-1.0, 1.0, 2)],
         })
         .build();
-        assert_eq!(t.len(), 10);
+        assert_eq!(t.n_features(), 10);
         let mut out = ActiveSet::default();
         t.active(&[4.5, 0.5], &mut out);
-        assert_eq!((out.idx.as_slice(), out.phi.as_slice()), (&[2 * 2 + 1][..], &[1.0][..]));
+        assert_eq!(
+            (out.idx.as_slice(), out.phi.as_slice()),
+            (&[2 * 2 + 1][..], &[1.0][..])
+        );
         t.active(&[10.0, -7.0], &mut out);
         assert_eq!(out.idx, vec![4 * 2]);
         t.active(&[-3.0, 1.0], &mut out);
@@ -467,8 +494,14 @@ mod tests {
     #[test]
     fn validation() {
         assert!(FeatureConfig::rbf(vec![]).validate().is_err());
-        assert!(FeatureConfig::rbf(vec![Axis::new(1.0, 0.0, 3)]).validate().is_err());
-        assert!(FeatureConfig::rbf(vec![Axis::new(0.0, 1.0, 0)]).validate().is_err());
-        assert!(FeatureConfig::rbf(vec![Axis::new(0.0, 1.0, 3)]).validate().is_ok());
+        assert!(FeatureConfig::rbf(vec![Axis::new(1.0, 0.0, 3)])
+            .validate()
+            .is_err());
+        assert!(FeatureConfig::rbf(vec![Axis::new(0.0, 1.0, 0)])
+            .validate()
+            .is_err());
+        assert!(FeatureConfig::rbf(vec![Axis::new(0.0, 1.0, 3)])
+            .validate()
+            .is_ok());
     }
 }

@@ -33,7 +33,7 @@ pub struct SarsaParams {
     pub lambda: f64,
     /// Accumulating (default) or replacing traces.
     pub trace: TraceKind,
-    /// Traces whose magnitude falls below this are dropped (default 1e-4, > 0).
+    /// Traces whose magnitude falls below this are dropped (default 1e-3, > 0).
     pub trace_min: f64,
     /// Initial weight of every feature and action. With normalised features this is the
     /// initial Q exactly (paper: 0 Ind, 3 NeASh, -3/gamma CoSh).
@@ -47,7 +47,7 @@ impl Default for SarsaParams {
             gamma: 0.99,
             lambda: 0.9,
             trace: TraceKind::Accumulating,
-            trace_min: 1e-4,
+            trace_min: 1e-3,
             initial_q: 0.0,
         }
     }
@@ -60,7 +60,11 @@ impl SarsaParams {
             ("alpha", self.alpha, self.alpha > 0.0 && self.alpha <= 1.0),
             ("gamma", self.gamma, (0.0..=1.0).contains(&self.gamma)),
             ("lambda", self.lambda, (0.0..=1.0).contains(&self.lambda)),
-            ("trace_min", self.trace_min, self.trace_min > 0.0 && self.trace_min.is_finite()),
+            (
+                "trace_min",
+                self.trace_min,
+                self.trace_min > 0.0 && self.trace_min.is_finite(),
+            ),
             ("initial_q", self.initial_q, self.initial_q.is_finite()),
         ];
         match checks.iter().find(|c| !c.2) {
@@ -167,9 +171,14 @@ impl Learner {
                 self.traces.visit(j, a as u32, phi, p.trace);
             }
         }
-        let step = if delta.is_finite() { p.alpha * delta } else { 0.0 };
+        let step = if delta.is_finite() {
+            p.alpha * delta
+        } else {
+            0.0
+        };
         let decay = p.gamma * p.lambda;
-        self.traces.apply_and_decay(&mut self.weights, self.n_actions, step, decay, p.trace_min);
+        self.traces
+            .apply_and_decay(&mut self.weights, self.n_actions, step, decay, p.trace_min);
         delta
     }
 
@@ -201,7 +210,14 @@ mod tests {
     }
 
     fn params(trace: TraceKind) -> SarsaParams {
-        SarsaParams { alpha: 0.5, gamma: 0.9, lambda: 0.8, trace, trace_min: 1e-9, initial_q: 0.0 }
+        SarsaParams {
+            alpha: 0.5,
+            gamma: 0.9,
+            lambda: 0.8,
+            trace,
+            trace_min: 1e-9,
+            initial_q: 0.0,
+        }
     }
 
     /// A 3-state chain s0 -> s1 -> s2 (terminal), one action, r = 0, 0, then 1.
@@ -219,7 +235,10 @@ mod tests {
             let d = l.update(&s1, 0, 1.0, None);
             assert_eq!(d, 1.0);
             let w = l.weights();
-            assert!((w[0] - 0.36).abs() < 1e-15 && w[1] == 0.5 && w[2] == 0.0, "{w:?}");
+            assert!(
+                (w[0] - 0.36).abs() < 1e-15 && w[1] == 0.5 && w[2] == 0.0,
+                "{w:?}"
+            );
         }
     }
 
@@ -230,7 +249,10 @@ mod tests {
     ///   replacing    e = 1,    w = 0.5 - 0.25       = 0.25.
     #[test]
     fn revisit_distinguishes_trace_kinds() {
-        for (kind, want) in [(TraceKind::Accumulating, 0.07), (TraceKind::Replacing, 0.25)] {
+        for (kind, want) in [
+            (TraceKind::Accumulating, 0.07),
+            (TraceKind::Replacing, 0.25),
+        ] {
             let mut l = Learner::new(params(kind), 1, 1);
             let s = one_hot(0);
             let d1 = l.update(&s, 0, 1.0, Some(l.q(&s, 0)));
@@ -238,7 +260,11 @@ mod tests {
             assert_eq!(l.weights()[0], 0.5);
             let d2 = l.update(&s, 0, 0.0, None);
             assert_eq!(d2, -0.5);
-            assert!((l.weights()[0] - want).abs() < 1e-15, "{kind:?}: {}", l.weights()[0]);
+            assert!(
+                (l.weights()[0] - want).abs() < 1e-15,
+                "{kind:?}: {}",
+                l.weights()[0]
+            );
         }
     }
 
@@ -271,7 +297,10 @@ mod tests {
     #[test]
     fn learns_corridor() {
         let mut l = Learner::new(
-            SarsaParams { initial_q: 0.0, ..SarsaParams::default() },
+            SarsaParams {
+                initial_q: 0.0,
+                ..SarsaParams::default()
+            },
             5,
             2,
         );

@@ -26,7 +26,10 @@ pub enum Decay {
 impl Default for Decay {
     /// The kicking DRL-Ind schedule: dec 30 over 2000 episodes.
     fn default() -> Self {
-        Decay::Exponential { dec: 30.0, max_episodes: 2000 }
+        Decay::Exponential {
+            dec: 30.0,
+            max_episodes: 2000,
+        }
     }
 }
 
@@ -62,13 +65,19 @@ mod tests {
 
     #[test]
     fn exponential_matches_eq3() {
-        let d = Decay::Exponential { dec: 30.0, max_episodes: 2000 };
+        let d = Decay::Exponential {
+            dec: 30.0,
+            max_episodes: 2000,
+        };
         assert_eq!(d.value(1.0, 0), 1.0);
         assert!((d.value(1.0, 2000) - (-30.0f64).exp()).abs() < 1e-18);
         assert!((d.value(1.0, 1000) - (-15.0f64).exp()).abs() < 1e-12);
         // Decreasing: the sign is the restored minus.
         assert!(d.value(1.0, 11) < d.value(1.0, 10));
-        let beta = Decay::Exponential { dec: 29.0, max_episodes: 2000 };
+        let beta = Decay::Exponential {
+            dec: 29.0,
+            max_episodes: 2000,
+        };
         assert!((beta.value(1.0, 200) - (-2.9f64).exp()).abs() < 1e-15);
     }
 
@@ -80,6 +89,10 @@ mod tests {
         assert!((d.value(0.06, 1) - 0.0594).abs() < 1e-15);
         assert_eq!(Decay::Constant.value(0.3, 999), 0.3);
         assert!(!Decay::Multiplicative { factor: 1.5 }.is_valid());
-        assert!(!Decay::Exponential { dec: 1.0, max_episodes: 0 }.is_valid());
+        assert!(!Decay::Exponential {
+            dec: 1.0,
+            max_episodes: 0
+        }
+        .is_valid());
     }
 }

@@ -33,7 +33,12 @@ impl Gains {
     }
 
     fn is_finite(&self) -> bool {
-        self.k.iter().chain(&self.k_abs).flatten().chain(&self.offset).all(|v| v.is_finite())
+        self.k
+            .iter()
+            .chain(&self.k_abs)
+            .flatten()
+            .chain(&self.offset)
+            .all(|v| v.is_finite())
     }
 }
 
@@ -70,7 +75,12 @@ pub struct Condition {
 impl Condition {
     /// `rho < value`.
     pub fn rho_below(value: f64) -> Self {
-        Self { var: SourceVar::Rho, value, abs: false, greater: false }
+        Self {
+            var: SourceVar::Rho,
+            value,
+            abs: false,
+            greater: false,
+        }
     }
 
     fn holds(&self, obs: &[f64]) -> bool {
@@ -106,14 +116,21 @@ impl LinearSource {
     /// The source action for an observation `[rho, gamma, phi, ...]` (unclipped).
     pub fn action(&self, obs: &[f64]) -> Vector3<f64> {
         let x = Vector3::from_fn(|i, _| obs.get(i).copied().unwrap_or(0.0));
-        let g = self.branches.iter().find(|b| b.when.holds(obs)).map_or(&self.default, |b| &b.gains);
+        let g = self
+            .branches
+            .iter()
+            .find(|b| b.when.holds(obs))
+            .map_or(&self.default, |b| &b.gains);
         g.apply(x)
     }
 
     /// True when every number is finite.
     pub fn is_finite(&self) -> bool {
         self.default.is_finite()
-            && self.branches.iter().all(|b| b.gains.is_finite() && b.when.value.is_finite())
+            && self
+                .branches
+                .iter()
+                .all(|b| b.gains.is_finite() && b.when.value.is_finite())
     }
 
     fn kick_far() -> Gains {
@@ -132,12 +149,21 @@ impl LinearSource {
             offset: [120.0, 0.0, 0.0],
             ..Gains::default()
         };
-        Self { branches: vec![Branch { when: Condition::rho_below(100.0), gains: near }], default: Self::kick_far() }
+        Self {
+            branches: vec![Branch {
+                when: Condition::rho_below(100.0),
+                gains: near,
+            }],
+            default: Self::kick_far(),
+        }
     }
 
     /// Kicking SrcLQ: always vx = 120, vy = -0.1 phi, vth = gamma.
     pub fn kicking_lq() -> Self {
-        Self { branches: Vec::new(), default: Self::kick_far() }
+        Self {
+            branches: Vec::new(),
+            default: Self::kick_far(),
+        }
     }
 
     /// Dribbling: vx = 1.3 rho - 0.5|gamma| - 0.5|phi|, vy = -9 phi, vth = 5 (gamma - 0.4 phi).
@@ -147,7 +173,10 @@ impl LinearSource {
             k_abs: [[0.0, -0.5, -0.5], [0.0; 3], [0.0; 3]],
             offset: [0.0; 3],
         };
-        Self { branches: Vec::new(), default }
+        Self {
+            branches: Vec::new(),
+            default,
+        }
     }
 }
 
@@ -173,7 +202,12 @@ mod tests {
         let a = s.action(&[100.0, -10.0, 4.0, 0.0]);
         let want = Vector3::new(130.0 - 5.0 - 2.0, -36.0, 5.0 * (-10.0 - 1.6));
         assert!((a - want).norm() < 1e-12, "{a}");
-        let greater = Condition { var: SourceVar::Phi, value: 3.0, abs: true, greater: true };
+        let greater = Condition {
+            var: SourceVar::Phi,
+            value: 3.0,
+            abs: true,
+            greater: true,
+        };
         assert!(greater.holds(&[0.0, 0.0, -4.0]) && !greater.holds(&[0.0, 0.0, 2.0]));
     }
 

@@ -10,7 +10,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::actions::{ActionSet, JointActions};
 use crate::config::{ControllerConfig, CrlReward, Scheme};
 use crate::features::{ActiveSet, FeatureMap, Features};
+use crate::policy_file::UnitState;
 use crate::sarsa::{argmax, Learner};
+use crate::trace::Traces;
 use crate::transfer::{self, Draws, Selection};
 
 /// One learner with its view of the observation and its step buffers.
@@ -32,12 +34,7 @@ pub(crate) struct Unit {
 }
 
 impl Unit {
-    fn new(
-        learner: Learner,
-        features: Features,
-        state: Vec<usize>,
-        share: Option<usize>,
-    ) -> Self {
+    fn new(learner: Learner, features: Features, state: Vec<usize>, share: Option<usize>) -> Self {
         let n = learner.n_actions();
         Self {
             learner,
@@ -87,7 +84,7 @@ impl System {
             (Some(crl), Scheme::Crl) => {
                 let joint = JointActions::new(&sets).expect("validated joint set");
                 let f = crl.features.build();
-                let l = Learner::new(crl.sarsa, f.len(), joint.len());
+                let l = Learner::new(crl.sarsa, f.n_features(), joint.len());
                 units.push(Unit::new(l, f, crl.state.clone(), None));
                 (Some(joint), crl.reward)
             }
@@ -99,14 +96,21 @@ impl System {
                         .iter()
                         .take(units.len())
                         .position(|b| b.state == a.state && b.features == a.features);
-                    let l = Learner::new(a.sarsa, f.len(), a.actions.count);
+                    let l = Learner::new(a.sarsa, f.n_features(), a.actions.count);
                     units.push(Unit::new(l, f, a.state.clone(), share));
                 }
                 (None, CrlReward::Mean)
             }
         };
         let split = vec![0; sets.len()];
-        Self { units, sets, rho, joint, crl_reward, split }
+        Self {
+            units,
+            sets,
+            rho,
+            joint,
+            crl_reward,
+            split,
+        }
     }
 
     fn features(&mut self, obs: &[f64]) {
@@ -150,7 +154,11 @@ impl System {
                 greedy_done = true;
                 argmax(&u.q)
             };
-            u.q_next = if greedy_done { u.q[a] } else { u.learner.q(&u.active, a) };
+            u.q_next = if greedy_done {
+                u.q[a]
+            } else {
+                u.learner.q(&u.active, a)
+            };
             u.action = a;
             joint.split(a, &mut self.split);
             for ((o, s), &i) in out.iter_mut().zip(&self.sets).zip(&self.split) {
@@ -163,7 +171,10 @@ impl System {
             let d = match shared {
                 Some(d) => d,
                 None if ctx.explore => Draws::sample(scheme, rng),
-                None => Draws { u_e: 1.0, ..Draws::default() },
+                None => Draws {
+                    u_e: 1.0,
+                    ..Draws::default()
+                },
             };
             let sel = Selection {
                 scheme,
@@ -179,7 +190,11 @@ impl System {
                 greedy_done = true;
                 argmax(q)
             });
-            u.q_next = if greedy_done { u.q[a] } else { u.learner.q(&u.active, a) };
+            u.q_next = if greedy_done {
+                u.q[a]
+            } else {
+                u.learner.q(&u.active, a)
+            };
             u.action = a;
             out[m] = self.sets[m].value(a);
         }
@@ -194,11 +209,13 @@ impl System {
                 CrlReward::Agent(i) => rewards[i],
             };
             let u = &mut self.units[0];
-            u.learner.update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
+            u.learner
+                .update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
             return;
         }
         for (u, &r) in self.units.iter_mut().zip(rewards) {
-            u.learner.update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
+            u.learner
+                .update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
         }
     }
 
@@ -213,5 +230,59 @@ impl System {
     /// Drops every trace.
     pub fn clear_traces(&mut self) {
         self.units.iter_mut().for_each(|u| u.learner.clear_traces());
+    }
+}
+
+impl Unit {
+    /// Bytes of the step buffers (active sets, Q scratch).
+    pub fn buffer_bytes(&self) -> usize {
+        let set = |s: &ActiveSet| s.idx.capacity() * 4 + s.phi.capacity() * 8;
+        set(&self.active) + set(&self.prev) + self.q.capacity() * 8 + self.x.capacity() * 8
+    }
+
+    /// The pending pair and traces, for a snapshot.
+    pub fn run_state(&self) -> UnitState {
+        UnitState {
+            prev_action: self.prev_action as u32,
+            prev_idx: self.prev.idx.clone(),
+            prev_phi: self.prev.phi.clone(),
+            traces: self
+                .learner
+                .traces()
+                .entries()
+                .iter()
+                .map(|e| (e.feature, e.action, e.value))
+                .collect(),
+        }
+    }
+
+    /// Restores [`run_state`](Self::run_state); `Err` if it does not fit this learner.
+    pub fn set_run_state(&mut self, s: &UnitState) -> Result<(), String> {
+        let (nf, na) = (self.learner.n_features(), self.learner.n_actions());
+        if s.prev_action as usize >= na
+            || s.prev_idx.len() != s.prev_phi.len()
+            || s.prev_idx.iter().any(|&j| j as usize >= nf)
+            || s.prev_phi.iter().any(|p| !p.is_finite())
+        {
+            return Err("pending state does not fit the learner".into());
+        }
+        let t = Traces::from_triples(nf, na, &s.traces).ok_or("traces do not fit the learner")?;
+        self.learner.set_traces(t);
+        self.prev_action = s.prev_action as usize;
+        self.prev.set(&s.prev_idx, &s.prev_phi);
+        Ok(())
+    }
+}
+
+impl System {
+    /// Q of every action of unit `unit` at `obs` (no state changed).
+    pub fn q_values(&self, unit: usize, obs: &[f64]) -> Option<Vec<f64>> {
+        let u = self.units.get(unit)?;
+        let x: Vec<f64> = u.state.iter().map(|&i| obs[i]).collect();
+        let mut active = ActiveSet::default();
+        u.features.active(&x, &mut active);
+        let mut q = vec![0.0; u.learner.n_actions()];
+        u.learner.q_all(&active, &mut q);
+        Some(q)
     }
 }

@@ -43,7 +43,10 @@ pub struct Traces {
 impl Traces {
     /// Empty traces over `n_features` features.
     pub fn new(n_features: usize) -> Self {
-        Self { head: vec![NONE; n_features], entries: Vec::new() }
+        Self {
+            head: vec![NONE; n_features],
+            entries: Vec::new(),
+        }
     }
 
     /// The live entries.
@@ -90,7 +93,12 @@ impl Traces {
         }
         let next = self.head[feature as usize];
         self.head[feature as usize] = self.entries.len() as u32;
-        self.entries.push(TraceEntry { feature, action, value: phi, next });
+        self.entries.push(TraceEntry {
+            feature,
+            action,
+            value: phi,
+            next,
+        });
     }
 
     /// `w[j * n_actions + a] += step * e(j, a)` for every entry, then `e *= decay`, dropping
@@ -168,7 +176,10 @@ mod tests {
         // Chains rebuilt: visiting again merges instead of appending.
         t.visit(1, 2, 1.0, TraceKind::Accumulating);
         assert_eq!(t.len(), 2);
-        assert_eq!(t.entries().iter().find(|e| e.action == 2).unwrap().value, 1.125);
+        assert_eq!(
+            t.entries().iter().find(|e| e.action == 2).unwrap().value,
+            1.125
+        );
         t.clear();
         assert!(t.is_empty());
         t.visit(1, 2, 1.0, TraceKind::Accumulating);

@@ -117,7 +117,13 @@ mod tests {
     const N: usize = 20_000;
 
     fn sel(scheme: Scheme, beta: f64) -> Selection {
-        Selection { scheme, epsilon: 0.0, beta, rho: 10.0, source: 37.0 }
+        Selection {
+            scheme,
+            epsilon: 0.0,
+            beta,
+            rho: 10.0,
+            source: 37.0,
+        }
     }
 
     /// |k - n p| <= 4 sqrt(n p (1 - p)): a 4-sigma binomial bound.
@@ -142,7 +148,10 @@ mod tests {
         }
         // Epsilon 1 and beta 0: uniform over the 16 actions.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let s = Selection { epsilon: 1.0, ..sel(Scheme::CoSh, 0.0) };
+        let s = Selection {
+            epsilon: 1.0,
+            ..sel(Scheme::CoSh, 0.0)
+        };
         let mut counts = [0usize; 16];
         for _ in 0..N {
             let d = Draws::sample(Scheme::CoSh, &mut rng);
@@ -162,13 +171,23 @@ mod tests {
     fn neash_spreads_with_the_right_sigma() {
         let set = ActionSet::new(-1000.0, 1000.0, 20001); // step 0.1
         let beta = 0.4;
-        let s = Selection { scheme: Scheme::NeASh, epsilon: 0.0, beta, rho: 25.0, source: 10.0 };
+        let s = Selection {
+            scheme: Scheme::NeASh,
+            epsilon: 0.0,
+            beta,
+            rho: 25.0,
+            source: 10.0,
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let (mut src, mut tgt) = (Vec::new(), Vec::new());
         for _ in 0..N {
             let d = Draws::sample(Scheme::NeASh, &mut rng);
             let a = set.value(select(&s, &d, &set, &mut rng, || set.nearest(-200.0)));
-            if d.u_t < beta { src.push(a - 10.0) } else { tgt.push(a + 200.0) }
+            if d.u_t < beta {
+                src.push(a - 10.0)
+            } else {
+                tgt.push(a + 200.0)
+            }
         }
         assert!(binomial_ok(src.len(), N, beta), "{}", src.len());
         for (xs, sigma) in [(&src, 80.0 * (1.0 - beta)), (&tgt, 80.0 * beta)] {
@@ -177,7 +196,10 @@ mod tests {
             let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
             // Rounding to 0.1 adds 0.1^2 / 12 of variance.
             let stat = (n - 1.0) * var / (sigma * sigma + 0.01 / 12.0);
-            assert!((stat - (n - 1.0)).abs() < 4.0 * (2.0 * (n - 1.0)).sqrt(), "sigma {sigma}: {stat}");
+            assert!(
+                (stat - (n - 1.0)).abs() < 4.0 * (2.0 * (n - 1.0)).sqrt(),
+                "sigma {sigma}: {stat}"
+            );
             assert!(mean.abs() < 4.0 * sigma / n.sqrt(), "mean {mean}");
         }
     }
@@ -185,14 +207,23 @@ mod tests {
     #[test]
     fn neash_clips_and_snaps() {
         let set = ActionSet::new(0.0, 120.0, 16);
-        let s = Selection { scheme: Scheme::NeASh, epsilon: 0.0, beta: 1.0, rho: 25.0, source: 500.0 };
+        let s = Selection {
+            scheme: Scheme::NeASh,
+            epsilon: 0.0,
+            beta: 1.0,
+            rho: 25.0,
+            source: 500.0,
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         // beta = 1: sigma 0 on the source branch: the clipped source exactly.
         for _ in 0..100 {
             let d = Draws::sample(Scheme::NeASh, &mut rng);
             assert_eq!(select(&s, &d, &set, &mut rng, || 0), 15);
         }
-        let only = Selection { scheme: Scheme::SourceOnly, ..s };
+        let only = Selection {
+            scheme: Scheme::SourceOnly,
+            ..s
+        };
         assert_eq!(select(&only, &Draws::default(), &set, &mut rng, || 0), 15);
     }
 }

@@ -88,7 +88,9 @@ pub fn read_events(bytes: &[u8]) -> Result<Vec<Event>, LinkError> {
     let mut pos = 0;
     let bad = |offset, reason| LinkError::EventLog { offset, reason };
     while pos < bytes.len() {
-        let head = bytes.get(pos..pos + 28).ok_or(bad(pos, "truncated header"))?;
+        let head = bytes
+            .get(pos..pos + 28)
+            .ok_or(bad(pos, "truncated header"))?;
         let word = |a: usize, b: usize| &head[a..b];
         let u32_at = |a| u32::from_be_bytes(word(a, a + 4).try_into().unwrap_or([0; 4]));
         let i64_at = |a| i64::from_be_bytes(word(a, a + 8).try_into().unwrap_or([0; 8]));
@@ -131,7 +133,8 @@ mod tests {
     #[test]
     fn events_have_the_documented_layout_and_parse_back() {
         let mut w = EventLogWriter::new(Vec::new());
-        w.write_event(1_000_000, "naodrl/a/state", &[1, 2, 3]).unwrap();
+        w.write_event(1_000_000, "naodrl/a/state", &[1, 2, 3])
+            .unwrap();
         w.write_event(2_000_000, "x", &[]).unwrap();
         let bytes = w.finish().unwrap();
         assert_eq!(&bytes[..4], &[0xED, 0xA1, 0xDA, 0x01]);
@@ -143,7 +146,10 @@ mod tests {
         assert_eq!(bytes.len(), 28 + 14 + 3 + 28 + 1);
         let ev = read_events(&bytes).unwrap();
         assert_eq!(ev.len(), 2);
-        assert_eq!((ev[1].number, ev[1].timestamp_us, ev[1].channel.as_str()), (1, 2_000_000, "x"));
+        assert_eq!(
+            (ev[1].number, ev[1].timestamp_us, ev[1].channel.as_str()),
+            (1, 2_000_000, "x")
+        );
         assert_eq!(ev[0].data, vec![1, 2, 3]);
         for k in 1..bytes.len() {
             if k != 45 {
@@ -152,6 +158,35 @@ mod tests {
         }
         let mut bad = bytes.clone();
         bad[0] = 0;
-        assert!(matches!(read_events(&bad), Err(LinkError::EventLog { offset: 0, .. })));
+        assert!(matches!(
+            read_events(&bad),
+            Err(LinkError::EventLog { offset: 0, .. })
+        ));
+    }
+}
+
+#[cfg(test)]
+mod python_fixture {
+    use super::*;
+    use crate::{LcmMessage, StepTelemetry, WalkCommand};
+
+    /// A log written by `lcm.EventLog` (lcm 1.5.3, Python) with two events.
+    const LOG: &[u8] = include_bytes!("../tests/fixtures/python_eventlog.lcmlog");
+
+    #[test]
+    fn reads_a_log_written_by_python_lcm() {
+        let ev = read_events(LOG).unwrap();
+        assert_eq!(ev.len(), 2);
+        assert_eq!((ev[0].number, ev[0].timestamp_us), (0, 1000));
+        assert_eq!(ev[0].channel, "naodrl/nao1/cmd/walk");
+        assert_eq!(WalkCommand::decode(&ev[0].data).unwrap().ttl_ms, 400);
+        assert_eq!((ev[1].number, ev[1].timestamp_us), (1, 2000));
+        assert_eq!(StepTelemetry::decode(&ev[1].data).unwrap().step, 99);
+        // Our writer reproduces the file byte for byte.
+        let mut w = EventLogWriter::new(Vec::new());
+        for e in &ev {
+            w.write_event(e.timestamp_us, &e.channel, &e.data).unwrap();
+        }
+        assert_eq!(w.finish().unwrap(), LOG);
     }
 }

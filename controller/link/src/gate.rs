@@ -187,7 +187,13 @@ mod tests {
         assert!(!g.on_payload(&[0; 12], T0));
         let s = g.stats();
         assert_eq!(
-            (s.accepted, s.non_finite, s.stale_seq, s.expired_on_arrival, s.malformed),
+            (
+                s.accepted,
+                s.non_finite,
+                s.stale_seq,
+                s.expired_on_arrival,
+                s.malformed
+            ),
             (1, 1, 2, 1, 1)
         );
         // The accepted command still rules.

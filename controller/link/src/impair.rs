@@ -154,7 +154,11 @@ mod tests {
 
     #[test]
     fn loss_rate_matches_at_a_fixed_seed() {
-        let params = ImpairParams { loss: 0.2, seed: 7, ..ImpairParams::default() };
+        let params = ImpairParams {
+            loss: 0.2,
+            seed: 7,
+            ..ImpairParams::default()
+        };
         let mut imp = Impairer::new(params);
         let n = 20_000;
         for i in 0..n {

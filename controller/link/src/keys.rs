@@ -80,7 +80,10 @@ mod tests {
         assert_eq!(alive_bridge("a").unwrap(), "naodrl/a/alive/bridge");
         assert_eq!(alive_robot("a").unwrap(), "naodrl/a/alive/robot");
         for bad in ["", "a/b", "a*", "$x", "a b", "q?", "#"] {
-            assert!(matches!(state(bad), Err(LinkError::InvalidId { .. })), "{bad:?}");
+            assert!(
+                matches!(state(bad), Err(LinkError::InvalidId { .. })),
+                "{bad:?}"
+            );
         }
     }
 }

@@ -1,37 +1,84 @@
-//! WIP
+//! The messaging layer of naodrl: LCM-encoded messages, the zenoh transport, telemetry, a
+//! recorder, and the robot bridge.
+//!
+//! Messages are defined as LCM types in `controller/link/lcm/*.lcm` (package `naodrl`) and
+//! encoded in LCM's wire format by hand-written codecs checked against those files, so any
+//! LCM tool decodes them (`lcm-gen -p --ppath OUT controller/link/lcm/*.lcm` for Python,
+//! `-c`, `-j` for C and Java). Zenoh carries them; the embedded default configuration keeps
+//! every packet on this machine (see [`session`]).
+//!
+//! # Brief overview
+//!
+//! - Messages: [`RobotState`], [`WalkCommand`], [`StepTelemetry`], [`EpisodeSummary`], all
+//!   [`LcmMessage`]s; decoding errors are [`LcmError`] values, never panics.
+//! - [`lcm`]: the codec and [`lcm::fingerprint`], lcm-gen's hash computed at compile time.
+//! - [`session`]: [`LinkSession::open`] with a [`SessionConfig`] (loopback meeting point
+//!   `tcp/127.0.0.1:7447`, 1 s lease, or a JSON5 file).
+//! - [`keys`]: the key expressions:
+//!   - `naodrl/<robot>/state` ([`RobotState`]), `naodrl/<robot>/cmd/walk` ([`WalkCommand`]);
+//!   - `naodrl/<run>/telemetry` ([`StepTelemetry`]), `naodrl/<run>/episode`
+//!     ([`EpisodeSummary`]);
+//!   - liveliness tokens `naodrl/<robot>/alive/bridge` and `naodrl/<robot>/alive/robot`.
+//! - [`telemetry::TelemetryPublisher`]: decimated step telemetry and episode summaries.
+//! - [`recorder::Recorder`]: `naodrl/**` into an LCM log file ([`eventlog`]).
+//! - [`bridge`]: [`bridge::BridgeCore`], the pure state machine (policy, clamping to
+//!   [`bridge::WalkLimits`], sequence checks, watchdog, [`bridge::BridgeStats`]), and
+//!   [`bridge::Bridge`], its zenoh wiring.
+//! - [`gate::RobotCommandGate`]: the robot side stops by itself when commands stop or expire.
+//! - [`impair::Impairer`]: seeded loss, delay, jitter, duplication and reordering for tests.
+//! - [`twist`]: a walk command as a ROS 2 `geometry_msgs/Twist` in CDR.
+//! - [`rtt::measure_bridge_rtt`]: state -> bridge -> command round trips for the bench.
+//!
+//! # Example
+//!
+//! ```
+//! use link::bridge::{BridgeCore, BridgeParams, Decision};
+//! use link::{LcmMessage, RobotState, WalkCommand};
+//!
+//! // A state as the robot sends it, through the wire format and back.
+//! let state = RobotState {
+//!     utime: 1_000_000,
+//!     seq: 1,
+//!     robot_id: "nao".into(),
+//!     rho: 600.0,
+//!     gamma: 12.0,
+//!     phi: -30.0,
+//!     psi: 1500.0,
+//!     ball_seen: true,
+//!     odometry: [0.0; 3],
+//! };
+//! let bytes = state.encode()?;
+//! assert_eq!(&bytes[..8], &RobotState::FINGERPRINT.to_be_bytes());
+//!
+//! // The bridge's logic: the policy's answer, clamped to the kicking walk's limits.
+//! let policy = |s: &RobotState| [150.0, -0.1 * s.phi, s.gamma];
+//! let mut core = BridgeCore::new("nao", BridgeParams::default(), policy, 1_000_000);
+//! let Decision::Command(cmd) = core.on_payload(&bytes, 1_010_000) else { unreachable!() };
+//! assert_eq!(cmd.velocity(), [120.0, 3.0, 12.0]);
+//! assert_eq!(WalkCommand::decode(&cmd.encode()?)?, cmd);
+//! # Ok::<(), link::LcmError>(())
+//! ```
+
 #![deny(missing_docs)]
+
 pub mod bridge;
 mod error;
+pub mod eventlog;
+pub mod gate;
+pub mod impair;
 pub mod keys;
 pub mod lcm;
 pub mod messages;
+pub mod recorder;
+pub mod rtt;
 pub mod session;
+pub mod telemetry;
 pub mod twist;
+
+#[cfg(test)]
+mod zenoh_tests;
+
 pub use error::LinkError;
 pub use lcm::{LcmError, LcmMessage};
 pub use messages::{EpisodeSummary, RobotState, StepTelemetry, WalkCommand};
 pub use session::{LinkSession, SessionConfig, SessionRole};
-
-#[cfg(test)]
-mod topo_tests {
-    use super::*;
-    use zenoh::Wait;
-    use std::sync::mpsc;
-    use std::time::Duration;
-
-    #[test]
-    fn three_processes_meet() {
-        let cfg = SessionConfig::loopback(27447);
-        let a = LinkSession::open(&cfg).unwrap();
-        let b = LinkSession::open(&cfg).unwrap();
-        let c = LinkSession::open(&cfg).unwrap();
-        eprintln!("{:?} {:?} {:?}", a, b, c);
-        let (tx, rx) = mpsc::channel();
-        let tx2 = tx.clone();
-        let _s = c.session().declare_subscriber("naodrl/**").callback(move |s| { tx.send(format!("c {}", s.key_expr())).unwrap(); }).wait().unwrap();
-        let _s2 = a.session().declare_subscriber("naodrl/**").callback(move |s| { tx2.send(format!("a {}", s.key_expr())).unwrap(); }).wait().unwrap();
-        std::thread::sleep(Duration::from_millis(300));
-        b.session().put("naodrl/x/state", vec![1u8]).wait().unwrap();
-        for _ in 0..2 { eprintln!("{:?}", rx.recv_timeout(Duration::from_secs(2))); }
-    }
-}

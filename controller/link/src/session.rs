@@ -62,7 +62,11 @@ impl SessionConfig {
         let (mode, listen_eps, connect_eps) = if listen {
             ("peer", format!("[\"{}\"]", self.endpoint), "[]".to_owned())
         } else {
-            ("client", "[]".to_owned(), format!("[\"{}\"]", self.endpoint))
+            (
+                "client",
+                "[]".to_owned(),
+                format!("[\"{}\"]", self.endpoint),
+            )
         };
         format!(
             r#"{{

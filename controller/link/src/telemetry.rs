@@ -15,6 +15,8 @@ pub struct TelemetryPublisher {
     run: String,
     decimation: u64,
     seen: u64,
+    /// Steps to skip before the next publication.
+    skip: u64,
     published: u64,
     steps: zenoh::pubsub::Publisher<'static>,
     episodes: zenoh::pubsub::Publisher<'static>,
@@ -53,6 +55,7 @@ impl TelemetryPublisher {
             run: run.to_owned(),
             decimation: u64::from(decimation.max(1)),
             seen: 0,
+            skip: 0,
             published: 0,
             steps,
             episodes,
@@ -67,11 +70,12 @@ impl TelemetryPublisher {
     /// Offers one step; publishes it if it is the first of its group of `decimation`.
     /// Returns whether it was published.
     pub fn step(&mut self, msg: &StepTelemetry) -> Result<bool, LinkError> {
-        let due = self.seen % self.decimation == 0;
         self.seen += 1;
-        if !due {
+        if self.skip > 0 {
+            self.skip -= 1;
             return Ok(false);
         }
+        self.skip = self.decimation - 1;
         let bytes = msg.encode()?;
         self.steps
             .put(bytes)

@@ -93,7 +93,8 @@ unsafe fn with<M: Model>(c: Component, f: impl FnOnce(&mut Exported<M>) -> Statu
 }
 
 fn null(inst: &Exported<impl Model>, call: Call, what: &str) -> Status {
-    inst.glue.fail(call, Status::Error, &format!("{what} is a null pointer"))
+    inst.glue
+        .fail(call, Status::Error, &format!("{what} is a null pointer"))
 }
 
 /// `fmi2GetTypesPlatform`.
@@ -119,23 +120,45 @@ pub unsafe fn instantiate<M: Model>(
     let run = || -> Option<Component> {
         // SAFETY: the callbacks struct is valid during this call; it is copied here.
         let callbacks = unsafe { functions.as_ref() }.copied();
-        let (logger, env) = callbacks.map_or((None, std::ptr::null_mut()), |c| (c.logger, c.component_environment));
+        let (logger, env) = callbacks.map_or((None, std::ptr::null_mut()), |c| {
+            (c.logger, c.component_environment)
+        });
         // SAFETY: strings from the master are NUL terminated or null.
-        let name_c = unsafe { cstr(name) }.map(CStr::to_owned).unwrap_or_default();
-        let sink = CLogger { logger, env, name: name_c.clone() };
+        let name_c = unsafe { cstr(name) }
+            .map(CStr::to_owned)
+            .unwrap_or_default();
+        let sink = CLogger {
+            logger,
+            env,
+            name: name_c.clone(),
+        };
         let name = name_c.to_string_lossy().into_owned();
         if fmu_type != ffi::FmiType::CoSimulation as c_int {
-            sink.log(Status::Error, "logStatusError", "fmi2Instantiate: this FMU supports only fmi2CoSimulation");
+            sink.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: this FMU supports only fmi2CoSimulation",
+            );
             return None;
         }
         // SAFETY: as above.
-        let guid = unsafe { cstr(guid) }.and_then(|g| g.to_str().ok()).unwrap_or("");
+        let guid = unsafe { cstr(guid) }
+            .and_then(|g| g.to_str().ok())
+            .unwrap_or("");
         // SAFETY: as above.
-        let dir = unsafe { cstr(resources) }.and_then(|r| r.to_str().ok()).and_then(resource_path);
+        let dir = unsafe { cstr(resources) }
+            .and_then(|r| r.to_str().ok())
+            .and_then(resource_path);
         let glue = Glue::<M>::new(&name, guid, dir, logging_on != 0, Box::new(sink)).ok()?;
-        Some(Box::into_raw(Box::new(Exported { glue, states: HashSet::new() })) as Component)
+        Some(Box::into_raw(Box::new(Exported {
+            glue,
+            states: HashSet::new(),
+        })) as Component)
     };
-    catch_unwind(AssertUnwindSafe(run)).ok().flatten().unwrap_or(std::ptr::null_mut())
+    catch_unwind(AssertUnwindSafe(run))
+        .ok()
+        .flatten()
+        .unwrap_or(std::ptr::null_mut())
 }
 
 /// `fmi2FreeInstance`.
@@ -155,15 +178,32 @@ pub unsafe fn free_instance<M: Model>(c: Component) {
 }
 
 /// `fmi2SetDebugLogging`.
-pub unsafe fn set_debug_logging<M: Model>(c: Component, on: Boolean, _n: usize, _cats: *const *const c_char) -> Status {
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Component,
+    on: Boolean,
+    _n: usize,
+    _cats: *const *const c_char,
+) -> Status {
     // SAFETY: forwarded from the master.
     unsafe { with::<M>(c, |i| i.glue.set_debug_logging(on != 0)) }
 }
 
 /// `fmi2SetupExperiment`.
-pub unsafe fn setup_experiment<M: Model>(c: Component, _tol_def: Boolean, _tol: f64, start: f64, stop_def: Boolean, stop: f64) -> Status {
+pub unsafe fn setup_experiment<M: Model>(
+    c: Component,
+    _tol_def: Boolean,
+    _tol: f64,
+    start: f64,
+    stop_def: Boolean,
+    stop: f64,
+) -> Status {
     // SAFETY: forwarded from the master.
-    unsafe { with::<M>(c, |i| i.glue.setup_experiment(start, (stop_def != 0).then_some(stop))) }
+    unsafe {
+        with::<M>(c, |i| {
+            i.glue
+                .setup_experiment(start, (stop_def != 0).then_some(stop))
+        })
+    }
 }
 
 /// `fmi2EnterInitializationMode`.
@@ -225,7 +265,12 @@ array_io! {
 }
 
 /// `fmi2GetString`: the pointers stay valid until the next call on this instance.
-pub unsafe fn get_string<M: Model>(c: Component, vr: *const u32, n: usize, value: *mut *const c_char) -> Status {
+pub unsafe fn get_string<M: Model>(
+    c: Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut *const c_char,
+) -> Status {
     // SAFETY: forwarded from the master; arrays checked for null.
     unsafe {
         with::<M>(c, |i| match (slice(vr, n), slice_mut(value, n)) {
@@ -242,7 +287,12 @@ pub unsafe fn get_string<M: Model>(c: Component, vr: *const u32, n: usize, value
 }
 
 /// `fmi2SetString`.
-pub unsafe fn set_string<M: Model>(c: Component, vr: *const u32, n: usize, value: *const *const c_char) -> Status {
+pub unsafe fn set_string<M: Model>(
+    c: Component,
+    vr: *const u32,
+    n: usize,
+    value: *const *const c_char,
+) -> Status {
     // SAFETY: forwarded from the master; arrays and each string checked for null.
     unsafe {
         with::<M>(c, |i| match (slice(vr, n), slice(value, n)) {
@@ -264,7 +314,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Sta
     // SAFETY: forwarded from the master; `state` checked for null.
     unsafe {
         with::<M>(c, |i| {
-            let Some(slot) = state.as_mut() else { return null(i, Call::GetFmuState, "FMUstate") };
+            let Some(slot) = state.as_mut() else {
+                return null(i, Call::GetFmuState, "FMUstate");
+            };
             let snap = match i.glue.get_state() {
                 Ok(s) => s,
                 Err(s) => return s,
@@ -283,7 +335,11 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Sta
 
 fn known(i: &Exported<impl Model>, call: Call, s: FmuState) -> Result<&Snapshot, Status> {
     if s.is_null() || !i.states.contains(&(s as usize)) {
-        return Err(i.glue.fail(call, Status::Error, "the FMUstate is null or not one of this instance"));
+        return Err(i.glue.fail(
+            call,
+            Status::Error,
+            "the FMUstate is null or not one of this instance",
+        ));
     }
     // SAFETY: registered pointers are live boxed Snapshots owned by this instance.
     Ok(unsafe { &*(s as *const Snapshot) })
@@ -308,12 +364,18 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> St
     // SAFETY: forwarded from the master; `state` checked for null.
     unsafe {
         with::<M>(c, |i| {
-            let Some(slot) = state.as_mut() else { return Status::Ok };
+            let Some(slot) = state.as_mut() else {
+                return Status::Ok;
+            };
             if slot.is_null() {
                 return Status::Ok;
             }
             if !i.states.remove(&(*slot as usize)) {
-                return i.glue.fail(Call::FreeFmuState, Status::Error, "the FMUstate is not one of this instance");
+                return i.glue.fail(
+                    Call::FreeFmuState,
+                    Status::Error,
+                    "the FMUstate is not one of this instance",
+                );
             }
             // SAFETY: it was registered, so it is a live Box<Snapshot>; now unregistered.
             drop(Box::from_raw(*slot as *mut Snapshot));
@@ -324,7 +386,11 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> St
 }
 
 /// `fmi2SerializedFMUstateSize`.
-pub unsafe fn serialized_fmu_state_size<M: Model>(c: Component, state: FmuState, size: *mut usize) -> Status {
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: Component,
+    state: FmuState,
+    size: *mut usize,
+) -> Status {
     // SAFETY: forwarded from the master; `size` checked for null.
     unsafe {
         with::<M>(c, |i| {
@@ -345,7 +411,12 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: Component, state: FmuState,
 }
 
 /// `fmi2SerializeFMUstate`.
-pub unsafe fn serialize_fmu_state<M: Model>(c: Component, state: FmuState, out: *mut ffi::Byte, size: usize) -> Status {
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: Component,
+    state: FmuState,
+    out: *mut ffi::Byte,
+    size: usize,
+) -> Status {
     // SAFETY: forwarded from the master; `out` checked for null.
     unsafe {
         with::<M>(c, |i| {
@@ -355,7 +426,14 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Component, state: FmuState, out: 
                 Err(s) => return s,
             };
             if bytes.len() != size {
-                return i.glue.fail(call, Status::Error, &format!("size {size} differs from the serialized size {}", bytes.len()));
+                return i.glue.fail(
+                    call,
+                    Status::Error,
+                    &format!(
+                        "size {size} differs from the serialized size {}",
+                        bytes.len()
+                    ),
+                );
             }
             match slice_mut(out.cast::<u8>(), size) {
                 Some(dst) => {
@@ -369,7 +447,12 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Component, state: FmuState, out: 
 }
 
 /// `fmi2DeSerializeFMUstate`.
-pub unsafe fn deserialize_fmu_state<M: Model>(c: Component, bytes: *const ffi::Byte, size: usize, state: *mut FmuState) -> Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: Component,
+    bytes: *const ffi::Byte,
+    size: usize,
+    state: *mut FmuState,
+) -> Status {
     // SAFETY: forwarded from the master; pointers checked for null.
     unsafe {
         with::<M>(c, |i| {
@@ -400,7 +483,11 @@ pub unsafe fn not_supported<M: Model>(c: Component, call: Call) -> Status {
     unsafe {
         with::<M>(c, |i| match i.glue.check(call) {
             Err(s) => s,
-            Ok(()) => i.glue.fail(call, Status::Error, "not allowed: this FMU does not provide this function"),
+            Ok(()) => i.glue.fail(
+                call,
+                Status::Error,
+                "not allowed: this FMU does not provide this function",
+            ),
         })
     }
 }
@@ -414,7 +501,14 @@ pub unsafe fn do_step<M: Model>(c: Component, t: f64, h: f64, _no_prior: Boolean
 /// `fmi2GetStatus`: there are no asynchronous steps, so `fmi2Discard`.
 pub unsafe fn get_status<M: Model>(c: Component, _kind: c_int, _value: *mut c_int) -> Status {
     // SAFETY: forwarded from the master.
-    unsafe { with::<M>(c, |i| i.glue.check(Call::GetStatus).err().unwrap_or(Status::Discard)) }
+    unsafe {
+        with::<M>(c, |i| {
+            i.glue
+                .check(Call::GetStatus)
+                .err()
+                .unwrap_or(Status::Discard)
+        })
+    }
 }
 
 /// `fmi2GetRealStatus`: answers `fmi2LastSuccessfulTime`.
@@ -438,7 +532,11 @@ pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, value: *mut f
 }
 
 /// `fmi2GetBooleanStatus`: answers `fmi2Terminated`.
-pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: c_int, value: *mut Boolean) -> Status {
+pub unsafe fn get_boolean_status<M: Model>(
+    c: Component,
+    kind: c_int,
+    value: *mut Boolean,
+) -> Status {
     // SAFETY: forwarded from the master; `value` checked for null.
     unsafe {
         with::<M>(c, |i| {

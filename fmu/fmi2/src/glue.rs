@@ -63,7 +63,10 @@ impl<M: Model> Component<M> {
     ) -> Result<Component<M>, String> {
         let info = M::info();
         if guid != info.guid {
-            let msg = format!("fmi2Instantiate: GUID {guid} does not match the model's {}", info.guid);
+            let msg = format!(
+                "fmi2Instantiate: GUID {guid} does not match the model's {}",
+                info.guid
+            );
             sink.log(Status::Error, "logStatusError", &msg);
             return Err(msg);
         }
@@ -97,8 +100,13 @@ impl<M: Model> Component<M> {
     /// Logs `call: message` with `status` and returns `status`.
     #[cold]
     pub(crate) fn fail(&self, call: Call, status: Status, message: &str) -> Status {
-        let category = if status == Status::Warning { "logStatusWarning" } else { "logStatusError" };
-        self.sink.log(status, category, &format!("{call}: {message}"));
+        let category = if status == Status::Warning {
+            "logStatusWarning"
+        } else {
+            "logStatusError"
+        };
+        self.sink
+            .log(status, category, &format!("{call}: {message}"));
         status
     }
 
@@ -108,12 +116,20 @@ impl<M: Model> Component<M> {
         if call.allowed_in(self.phase) {
             Ok(())
         } else {
-            Err(self.fail(call, Status::Error, &format!("not allowed in phase {}", self.phase.name())))
+            Err(self.fail(
+                call,
+                Status::Error,
+                &format!("not allowed in phase {}", self.phase.name()),
+            ))
         }
     }
 
     fn env(&self) -> Environment<'_> {
-        Environment { resource_dir: self.resource_dir.clone(), instance_name: &self.name, sink: &*self.sink }
+        Environment {
+            resource_dir: self.resource_dir.clone(),
+            instance_name: &self.name,
+            sink: &*self.sink,
+        }
     }
 
     pub(crate) fn set_debug_logging(&mut self, on: bool) -> Status {
@@ -127,7 +143,11 @@ impl<M: Model> Component<M> {
             return s;
         }
         if !start.is_finite() || stop.is_some_and(|t| !t.is_finite() || t < start) {
-            return self.fail(call, Status::Error, &format!("invalid start time {start} or stop time {stop:?}"));
+            return self.fail(
+                call,
+                Status::Error,
+                &format!("invalid start time {start} or stop time {stop:?}"),
+            );
         }
         self.time = start;
         self.stop_time = stop;
@@ -183,15 +203,26 @@ impl<M: Model> Component<M> {
             return self.fail(
                 call,
                 Status::Error,
-                &format!("currentCommunicationPoint {t} differs from the instance time {}", self.time),
+                &format!(
+                    "currentCommunicationPoint {t} differs from the instance time {}",
+                    self.time
+                ),
             );
         }
         if !(h > 0.0 && h.is_finite()) {
-            return self.fail(call, Status::Error, &format!("communicationStepSize {h} must be positive"));
+            return self.fail(
+                call,
+                Status::Error,
+                &format!("communicationStepSize {h} must be positive"),
+            );
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop && !close(t + h, stop) {
-                return self.fail(call, Status::Error, &format!("step to {} passes stopTime {stop}", t + h));
+                return self.fail(
+                    call,
+                    Status::Error,
+                    &format!("step to {} passes stopTime {stop}", t + h),
+                );
             }
         }
         let outcome = match &mut self.model {
@@ -199,7 +230,10 @@ impl<M: Model> Component<M> {
                 let values = &mut self.values;
                 match catch_unwind(AssertUnwindSafe(|| model.do_step(values, t, h))) {
                     Ok(r) => r,
-                    Err(p) => Err(StepError::Fail(format!("the model panicked: {}", panic_text(&*p)))),
+                    Err(p) => Err(StepError::Fail(format!(
+                        "the model panicked: {}",
+                        panic_text(&*p)
+                    ))),
                 }
             }
             None => Err(StepError::Fail("no model (internal error)".into())),
@@ -213,7 +247,11 @@ impl<M: Model> Component<M> {
                 self.time = t + h;
                 self.terminate_requested = true;
                 self.phase = Phase::StepFailed;
-                self.fail(call, Status::Discard, &format!("the model asks to terminate: {why}"))
+                self.fail(
+                    call,
+                    Status::Discard,
+                    &format!("the model asks to terminate: {why}"),
+                )
             }
             Err(StepError::Fail(why)) => {
                 self.phase = Phase::Error;
@@ -260,7 +298,11 @@ impl<M: Model> Component<M> {
 
     /// Shared prologue of the setters: state check and the "initialized" flag.
     #[inline]
-    pub(crate) fn set_with(&mut self, call: Call, f: impl FnOnce(&mut Values, bool) -> Result<(), String>) -> Status {
+    pub(crate) fn set_with(
+        &mut self,
+        call: Call,
+        f: impl FnOnce(&mut Values, bool) -> Result<(), String>,
+    ) -> Status {
         if let Err(s) = self.check(call) {
             return s;
         }
@@ -273,7 +315,11 @@ impl<M: Model> Component<M> {
 
     /// Shared prologue of the getters.
     #[inline]
-    pub(crate) fn get_with(&self, call: Call, f: impl FnOnce(&Values) -> Result<(), String>) -> Status {
+    pub(crate) fn get_with(
+        &self,
+        call: Call,
+        f: impl FnOnce(&Values) -> Result<(), String>,
+    ) -> Status {
         if let Err(s) = self.check(call) {
             return s;
         }
@@ -287,13 +333,19 @@ impl<M: Model> Component<M> {
         self.set_with(Call::SetReal, |v, init| v.set_reals_checked(vrs, xs, init))
     }
     pub(crate) fn set_integers(&mut self, vrs: &[u32], xs: &[i32]) -> Status {
-        self.set_with(Call::SetInteger, |v, init| v.set_integers_checked(vrs, xs, init))
+        self.set_with(Call::SetInteger, |v, init| {
+            v.set_integers_checked(vrs, xs, init)
+        })
     }
     pub(crate) fn set_booleans(&mut self, vrs: &[u32], xs: impl Fn(usize) -> bool) -> Status {
-        self.set_with(Call::SetBoolean, |v, init| v.set_booleans_checked(vrs, xs, init))
+        self.set_with(Call::SetBoolean, |v, init| {
+            v.set_booleans_checked(vrs, xs, init)
+        })
     }
     pub(crate) fn set_strings(&mut self, vrs: &[u32], xs: &[&CStr]) -> Status {
-        self.set_with(Call::SetString, |v, init| v.set_strings_checked(vrs, xs, init))
+        self.set_with(Call::SetString, |v, init| {
+            v.set_strings_checked(vrs, xs, init)
+        })
     }
     pub(crate) fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Status {
         self.get_with(Call::GetReal, |v| v.get_reals(vrs, out))
@@ -314,7 +366,11 @@ impl<M: Model> Component<M> {
         if M::CAN_SAVE {
             return self.check(call).err();
         }
-        Some(self.fail(call, Status::Error, "not allowed: the model does not support FMU states (canGetAndSetFMUstate=false)"))
+        Some(self.fail(
+            call,
+            Status::Error,
+            "not allowed: the model does not support FMU states (canGetAndSetFMUstate=false)",
+        ))
     }
 
     pub(crate) fn get_state(&mut self) -> Result<Snapshot, Status> {
@@ -386,7 +442,8 @@ impl<M: Model> Component<M> {
         if let Some(s) = self.no_state(call) {
             return Err(s);
         }
-        self.parse_state(bytes).map_err(|e| self.fail(call, Status::Error, &e))
+        self.parse_state(bytes)
+            .map_err(|e| self.fail(call, Status::Error, &e))
     }
 
     fn parse_state(&self, mut input: &[u8]) -> Result<Snapshot, String> {
@@ -423,9 +480,18 @@ impl<M: Model> Component<M> {
             }
         };
         if !input.is_empty() {
-            return Err(format!("{} trailing bytes after the serialized state", input.len()));
+            return Err(format!(
+                "{} trailing bytes after the serialized state",
+                input.len()
+            ));
         }
-        Ok(Snapshot { phase, time, terminate_requested, values, model })
+        Ok(Snapshot {
+            phase,
+            time,
+            terminate_requested,
+            values,
+            model,
+        })
     }
 }
 

@@ -1,1 +1,99 @@
-//! Work in progress.
+//! FMI 2.0 co-simulation for naodrl: the export glue that turns a small [`Model`] into every
+//! fmi2 function of a shared library, the importer that loads any FMI 2.0 co-simulation FMU
+//! behind a safe API, `modelDescription.xml` writing and reading, `.fmu` packaging, and an
+//! in-process adapter that runs a model through the very same glue.
+//!
+//! # Brief overview
+//!
+//! - Export: implement [`Model`] (an info header, a variable table of [`Variable`]s, `new` and
+//!   `do_step`; FMU states by opting into [`Model::save`]/[`Model::load`]), then invoke
+//!   [`export_fmu!`] once in a `cdylib`. The glue owns the [`Values`], enforces the state machine
+//!   ([`Phase`], [`Call`]), validates every set (causality, NaN, min/max, unknown value
+//!   references) and answers misuse with `fmi2Error` and a logged message; no panic crosses the C
+//!   boundary.
+//! - [`model_description`] writes `modelDescription.xml` from the same table;
+//!   [`ModelDescription::parse`] reads one back, leniently.
+//! - [`package::write_fmu`] zips description, binary and resources into an `.fmu`.
+//! - Import: [`Fmu::load`] and [`Fmu::instantiate`] give an [`Instance`] that borrows its
+//!   [`Fmu`]; errors are [`ImportError`] and [`CallError`] (with the FMU's log messages).
+//! - [`Slave`] is what a master drives; both [`Instance`] and [`NativeInstance`] implement it,
+//!   so a run through the FMU and a native run are bit-identical.
+//!
+//! # Example
+//!
+//! ```
+//! use fmi2::{Environment, Model, ModelInfo, NativeInstance, RealRef, Slave, StepError, Values, Variable};
+//!
+//! /// y(t) = integral of k * u.
+//! struct Integrator;
+//! const K: RealRef = RealRef(0);
+//! const U: RealRef = RealRef(1);
+//! const Y: RealRef = RealRef(2);
+//!
+//! impl Model for Integrator {
+//!     fn info() -> ModelInfo {
+//!         ModelInfo { name: "Integrator".into(), identifier: "Integrator".into(), guid: "{1}".into(), ..Default::default() }
+//!     }
+//!     fn variables() -> Vec<Variable> {
+//!         vec![
+//!             Variable::real("k", K.0).parameter().start(2.0),
+//!             Variable::real("u", U.0).input(),
+//!             Variable::real("y", Y.0).output(),
+//!         ]
+//!     }
+//!     fn new(values: &mut Values, _env: &Environment) -> Result<Self, String> {
+//!         values.set_real(Y, 0.0);
+//!         Ok(Integrator)
+//!     }
+//!     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), StepError> {
+//!         v.set_real(Y, v.real(Y) + v.real(K) * v.real(U) * h);
+//!         Ok(())
+//!     }
+//! }
+//!
+//! let mut sim = NativeInstance::<Integrator>::new("i", None)?;
+//! sim.setup_experiment(0.0, None)?;
+//! sim.enter_initialization_mode()?;
+//! sim.exit_initialization_mode()?;
+//! sim.set_real(&[U.0], &[1.5])?;
+//! sim.do_step(0.0, 0.5)?;
+//! let mut y = [0.0];
+//! sim.get_real(&[Y.0], &mut y)?;
+//! assert_eq!(y, [1.5]);
+//! assert!(sim.set_real(&[U.0], &[f64::NAN]).is_err());
+//! assert!(fmi2::model_description::<Integrator>()?.contains("<Unknown index=\"3\"/>"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![deny(missing_docs)]
+
+mod error;
+pub mod export;
+pub mod ffi;
+mod glue;
+mod import;
+mod macros;
+mod md_read;
+mod md_write;
+mod model;
+mod native;
+pub mod package;
+mod slave;
+mod state;
+mod values;
+mod variable;
+
+pub use error::{CallError, ImportError, LogMessage, PackageError};
+pub use ffi::Status;
+pub use glue::{resource_path, Snapshot};
+pub use import::{Fmu, Instance, StateHandle};
+pub use md_read::{
+    CoSimulation, DefaultExperimentXml, ModelDescription, ModelStructure, ModelVariables,
+    ParseError, ScalarVariable, TypeAttributes, UnitDefinitions, UnitXml, Unknown, Unknowns,
+};
+pub use md_write::{model_description, TableError};
+pub use model::{DefaultExperiment, Environment, Model, ModelInfo, StepError};
+pub use native::NativeInstance;
+pub use slave::{Slave, StepOutcome};
+pub use state::{Call, Phase};
+pub use values::{BooleanRef, IntegerRef, RealRef, StringRef, Values, MAX_VALUE_REFERENCE};
+pub use variable::{Causality, Initial, Start, VarType, Variability, Variable};

@@ -170,7 +170,16 @@ impl ScalarVariable {
 
     /// The type element's attributes.
     pub fn attributes(&self) -> Option<&TypeAttributes> {
-        [&self.real, &self.integer, &self.boolean, &self.string, &self.enumeration].into_iter().flatten().next()
+        [
+            &self.real,
+            &self.integer,
+            &self.boolean,
+            &self.string,
+            &self.enumeration,
+        ]
+        .into_iter()
+        .flatten()
+        .next()
     }
 }
 
@@ -221,7 +230,12 @@ impl ModelDescription {
     pub fn outputs(&self) -> Vec<&ScalarVariable> {
         let vars = self.variables();
         let index = |u: &Unknown| u.index.checked_sub(1).and_then(|i| vars.get(i));
-        self.model_structure.outputs.unknowns.iter().filter_map(index).collect()
+        self.model_structure
+            .outputs
+            .unknowns
+            .iter()
+            .filter_map(index)
+            .collect()
     }
 }
 

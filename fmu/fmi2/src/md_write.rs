@@ -58,11 +58,21 @@ fn b(v: bool) -> &'static str {
 }
 
 fn variable_xml(out: &mut String, v: &Variable) {
-    let _ = write!(out, "    <ScalarVariable name=\"{}\" valueReference=\"{}\"", escape(&v.name), v.vr);
+    let _ = write!(
+        out,
+        "    <ScalarVariable name=\"{}\" valueReference=\"{}\"",
+        escape(&v.name),
+        v.vr
+    );
     if let Some(d) = &v.description {
         let _ = write!(out, " description=\"{}\"", escape(d));
     }
-    let _ = write!(out, " causality=\"{}\" variability=\"{}\"", v.causality.name(), v.variability.name());
+    let _ = write!(
+        out,
+        " causality=\"{}\" variability=\"{}\"",
+        v.causality.name(),
+        v.variability.name()
+    );
     if let Some(i) = v.initial {
         let _ = write!(out, " initial=\"{}\"", i.name());
     }
@@ -76,7 +86,11 @@ fn variable_xml(out: &mut String, v: &Variable) {
                 let _ = write!(out, " {name}=\"{x:?}\"");
             }
             (Some(x), crate::VarType::Integer) => {
-                let _ = write!(out, " {name}=\"{}\"", x.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32);
+                let _ = write!(
+                    out,
+                    " {name}=\"{}\"",
+                    x.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+                );
             }
             _ => {}
         }
@@ -107,11 +121,11 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
     check_table(&vars).map_err(TableError)?;
     let mut out = String::with_capacity(4096);
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{}\" description=\"{}\" \
          author=\"{}\" version=\"{}\" generationTool=\"{}\" variableNamingConvention=\"flat\" \
-         numberOfEventIndicators=\"0\">\n",
+         numberOfEventIndicators=\"0\">",
         escape(&info.name),
         escape(&info.guid),
         escape(&info.description),
@@ -119,13 +133,13 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
         escape(&info.version),
         escape(&info.generation_tool),
     );
-    let _ = write!(
+    let _ = writeln!(
         out,
         "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
          canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" \
          maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
-         canGetAndSetFMUstate=\"{}\" canSerializeFMUstate=\"{}\" providesDirectionalDerivative=\"false\"/>\n",
+         canGetAndSetFMUstate=\"{}\" canSerializeFMUstate=\"{}\" providesDirectionalDerivative=\"false\"/>",
         escape(&info.identifier),
         b(M::CAN_SAVE),
         b(M::CAN_SAVE),
@@ -138,7 +152,11 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
         for u in units {
             match base_unit(u) {
                 Some(base) => {
-                    let _ = writeln!(out, "    <Unit name=\"{}\">\n      <BaseUnit {base}/>\n    </Unit>", escape(u));
+                    let _ = writeln!(
+                        out,
+                        "    <Unit name=\"{}\">\n      <BaseUnit {base}/>\n    </Unit>",
+                        escape(u)
+                    );
                 }
                 None => {
                     let _ = writeln!(out, "    <Unit name=\"{}\"/>", escape(u));
@@ -165,13 +183,18 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
         variable_xml(&mut out, v);
     }
     out.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    let outputs: Vec<usize> =
-        vars.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).map(|(i, _)| i + 1).collect();
+    let outputs: Vec<usize> = vars
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, _)| i + 1)
+        .collect();
     let initial_unknowns: Vec<usize> = vars
         .iter()
         .enumerate()
         .filter(|(_, v)| {
-            v.causality == Causality::Output && matches!(v.initial, Some(Initial::Approx | Initial::Calculated))
+            v.causality == Causality::Output
+                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated))
                 || v.causality == Causality::CalculatedParameter
         })
         .map(|(i, _)| i + 1)

@@ -170,7 +170,9 @@ impl Call {
             Call::SetRealInputDerivatives => {
                 matches!(phase, Instantiated | InitializationMode | StepComplete)
             }
-            Call::GetRealOutputDerivatives => matches!(phase, StepComplete | StepFailed | Terminated | Error),
+            Call::GetRealOutputDerivatives => {
+                matches!(phase, StepComplete | StepFailed | Terminated | Error)
+            }
             Call::DoStep => phase == StepComplete,
             Call::CancelStep => false,
             Call::GetStatus
@@ -206,7 +208,14 @@ mod tests {
         assert!(!Call::DoStep.allowed_in(Terminated));
         assert!(Call::Reset.allowed_in(Error));
         assert!(!Call::Terminate.allowed_in(Error));
-        for p in [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error] {
+        for p in [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepFailed,
+            Terminated,
+            Error,
+        ] {
             assert_eq!(Phase::from_byte(p.to_byte()), Some(p));
             assert!(!Call::CancelStep.allowed_in(p));
         }

@@ -75,12 +75,6 @@ impl Table {
             _ => None,
         }
     }
-
-    /// The variable with this type and value reference.
-    pub(crate) fn variable(&self, t: VarType, vr: u32) -> Option<&Variable> {
-        let s = self.slot(t, vr)?;
-        Some(&self.vars[self.var_of[type_index(t)][s] as usize])
-    }
 }
 
 /// Typed storage for every variable of a model, indexed by value reference.
@@ -137,24 +131,26 @@ impl Values {
         &self.table.vars
     }
 
-    pub(crate) fn table(&self) -> &Table {
-        &self.table
-    }
-
     /// A Real value (NaN for a handle that is not in the table).
     #[inline]
     pub fn real(&self, h: RealRef) -> f64 {
-        self.table.slot(VarType::Real, h.0).map_or(f64::NAN, |s| self.reals[s])
+        self.table
+            .slot(VarType::Real, h.0)
+            .map_or(f64::NAN, |s| self.reals[s])
     }
     /// An Integer value (0 for a handle that is not in the table).
     #[inline]
     pub fn integer(&self, h: IntegerRef) -> i32 {
-        self.table.slot(VarType::Integer, h.0).map_or(0, |s| self.integers[s])
+        self.table
+            .slot(VarType::Integer, h.0)
+            .map_or(0, |s| self.integers[s])
     }
     /// A Boolean value (false for a handle that is not in the table).
     #[inline]
     pub fn boolean(&self, h: BooleanRef) -> bool {
-        self.table.slot(VarType::Boolean, h.0).is_some_and(|s| self.booleans[s])
+        self.table
+            .slot(VarType::Boolean, h.0)
+            .is_some_and(|s| self.booleans[s])
     }
     /// A String value ("" for a handle that is not in the table).
     pub fn string(&self, h: StringRef) -> &str {
@@ -199,7 +195,12 @@ impl Values {
 
     /// Finds the variable, checks that the master may set it now.
     #[inline]
-    fn check_settable(&self, t: VarType, vr: u32, initialized: bool) -> Result<(usize, &Variable), String> {
+    fn check_settable(
+        &self,
+        t: VarType,
+        vr: u32,
+        initialized: bool,
+    ) -> Result<(usize, &Variable), String> {
         let s = self.table.slot(t, vr).ok_or_else(|| Self::unknown(t, vr))?;
         let v = &self.table.vars[self.table.var_of[type_index(t)][s] as usize];
         if !v.settable(initialized) {
@@ -208,7 +209,11 @@ impl Values {
                 v.name,
                 v.causality.name(),
                 v.variability.name(),
-                if initialized { " after initialization" } else { "" }
+                if initialized {
+                    " after initialization"
+                } else {
+                    ""
+                }
             ));
         }
         Ok((s, v))
@@ -228,11 +233,19 @@ impl Values {
     }
 
     /// The glue's checked Real set: all elements are validated before any is stored.
-    pub(crate) fn set_reals_checked(&mut self, vrs: &[u32], xs: &[f64], initialized: bool) -> Result<(), String> {
+    pub(crate) fn set_reals_checked(
+        &mut self,
+        vrs: &[u32],
+        xs: &[f64],
+        initialized: bool,
+    ) -> Result<(), String> {
         for (&vr, &x) in vrs.iter().zip(xs) {
             let (_, v) = self.check_settable(VarType::Real, vr, initialized)?;
             if !x.is_finite() {
-                return Err(format!("value {x} for variable \"{}\" (vr {vr}) is not finite", v.name));
+                return Err(format!(
+                    "value {x} for variable \"{}\" (vr {vr}) is not finite",
+                    v.name
+                ));
             }
             Self::check_range(v, x)?;
         }
@@ -243,7 +256,12 @@ impl Values {
     }
 
     /// The glue's checked Integer set.
-    pub(crate) fn set_integers_checked(&mut self, vrs: &[u32], xs: &[i32], initialized: bool) -> Result<(), String> {
+    pub(crate) fn set_integers_checked(
+        &mut self,
+        vrs: &[u32],
+        xs: &[i32],
+        initialized: bool,
+    ) -> Result<(), String> {
         for (&vr, &x) in vrs.iter().zip(xs) {
             let (_, v) = self.check_settable(VarType::Integer, vr, initialized)?;
             Self::check_range(v, f64::from(x))?;
@@ -271,11 +289,19 @@ impl Values {
     }
 
     /// The glue's checked String set; strings arrive as C strings.
-    pub(crate) fn set_strings_checked(&mut self, vrs: &[u32], xs: &[&CStr], initialized: bool) -> Result<(), String> {
+    pub(crate) fn set_strings_checked(
+        &mut self,
+        vrs: &[u32],
+        xs: &[&CStr],
+        initialized: bool,
+    ) -> Result<(), String> {
         for (&vr, x) in vrs.iter().zip(xs) {
             let (_, v) = self.check_settable(VarType::String, vr, initialized)?;
             if x.to_str().is_err() {
-                return Err(format!("value for variable \"{}\" (vr {vr}) is not UTF-8", v.name));
+                return Err(format!(
+                    "value for variable \"{}\" (vr {vr}) is not UTF-8",
+                    v.name
+                ));
             }
         }
         for (&vr, x) in vrs.iter().zip(xs) {
@@ -289,29 +315,44 @@ impl Values {
     /// The glue's Real get: fails on the first unknown value reference.
     pub(crate) fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         for (&vr, o) in vrs.iter().zip(out) {
-            *o = self.reals[self.table.slot(VarType::Real, vr).ok_or_else(|| Self::unknown(VarType::Real, vr))?];
+            *o = self.reals[self
+                .table
+                .slot(VarType::Real, vr)
+                .ok_or_else(|| Self::unknown(VarType::Real, vr))?];
         }
         Ok(())
     }
     /// The glue's Integer get.
     pub(crate) fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> Result<(), String> {
         for (&vr, o) in vrs.iter().zip(out) {
-            *o = self.integers
-                [self.table.slot(VarType::Integer, vr).ok_or_else(|| Self::unknown(VarType::Integer, vr))?];
+            *o = self.integers[self
+                .table
+                .slot(VarType::Integer, vr)
+                .ok_or_else(|| Self::unknown(VarType::Integer, vr))?];
         }
         Ok(())
     }
     /// The glue's Boolean get.
-    pub(crate) fn get_booleans(&self, vrs: &[u32], mut put: impl FnMut(usize, bool)) -> Result<(), String> {
+    pub(crate) fn get_booleans(
+        &self,
+        vrs: &[u32],
+        mut put: impl FnMut(usize, bool),
+    ) -> Result<(), String> {
         for (i, &vr) in vrs.iter().enumerate() {
-            let s = self.table.slot(VarType::Boolean, vr).ok_or_else(|| Self::unknown(VarType::Boolean, vr))?;
+            let s = self
+                .table
+                .slot(VarType::Boolean, vr)
+                .ok_or_else(|| Self::unknown(VarType::Boolean, vr))?;
             put(i, self.booleans[s]);
         }
         Ok(())
     }
     /// The glue's String get, as C strings owned by the storage.
     pub(crate) fn get_cstr(&self, vr: u32) -> Result<&CStr, String> {
-        let s = self.table.slot(VarType::String, vr).ok_or_else(|| Self::unknown(VarType::String, vr))?;
+        let s = self
+            .table
+            .slot(VarType::String, vr)
+            .ok_or_else(|| Self::unknown(VarType::String, vr))?;
         Ok(&self.strings[s])
     }
 
@@ -354,7 +395,8 @@ impl Values {
         for _ in 0..self.strings.len() {
             let n = u64::from_le_bytes(next(8)?.try_into().map_err(|_| "bad length")?);
             let n = usize::try_from(n).map_err(|_| "string length too large")?;
-            let s = CString::new(next(n)?).map_err(|_| "a serialized string contains a NUL byte")?;
+            let s =
+                CString::new(next(n)?).map_err(|_| "a serialized string contains a NUL byte")?;
             strings.push(s);
         }
         self.reals = reals;
@@ -371,7 +413,11 @@ mod tests {
 
     fn table() -> Vec<Variable> {
         vec![
-            Variable::real("k", 0).parameter().start(2.0).min(0.0).max(10.0),
+            Variable::real("k", 0)
+                .parameter()
+                .start(2.0)
+                .min(0.0)
+                .max(10.0),
             Variable::real("u", 7).input(),
             Variable::real("y", 3).output(),
             Variable::integer("n", 0).output(),
@@ -400,7 +446,9 @@ mod tests {
     #[test]
     fn checked_sets_validate_everything_first() {
         let mut v = Values::new(table()).unwrap();
-        let e = v.set_reals_checked(&[7, 0], &[1.0, 11.0], false).unwrap_err();
+        let e = v
+            .set_reals_checked(&[7, 0], &[1.0, 11.0], false)
+            .unwrap_err();
         assert!(e.contains("\"k\" (vr 0)") && e.contains("outside"), "{e}");
         assert_eq!(v.real(RealRef(7)), 0.0, "nothing stored on error");
         let e = v.set_reals_checked(&[7], &[f64::NAN], false).unwrap_err();

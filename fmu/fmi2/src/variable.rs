@@ -350,9 +350,14 @@ pub(crate) fn check_table(vars: &[Variable]) -> Result<(), String> {
                 matches!(v.variability, Variability::Fixed | Variability::Tunable)
             }
             Causality::Input => {
-                matches!(v.variability, Variability::Discrete | Variability::Continuous)
+                matches!(
+                    v.variability,
+                    Variability::Discrete | Variability::Continuous
+                )
             }
-            Causality::Output => v.variability != Variability::Fixed && v.variability != Variability::Tunable,
+            Causality::Output => {
+                v.variability != Variability::Fixed && v.variability != Variability::Tunable
+            }
             Causality::Local => true,
         };
         if !legal || (v.variability == Variability::Continuous && v.var_type != VarType::Real) {
@@ -371,7 +376,11 @@ pub(crate) fn check_table(vars: &[Variable]) -> Result<(), String> {
                 "variable \"{}\" (vr {}) {} a start value",
                 v.name,
                 v.vr,
-                if needs_start { "needs" } else { "must not have" }
+                if needs_start {
+                    "needs"
+                } else {
+                    "must not have"
+                }
             ));
         }
     }
@@ -399,14 +408,19 @@ mod tests {
 
     #[test]
     fn check_table_rejects_duplicates_and_bad_starts() {
-        let ok = vec![Variable::real("a", 0).input(), Variable::integer("b", 0).output()];
+        let ok = vec![
+            Variable::real("a", 0).input(),
+            Variable::integer("b", 0).output(),
+        ];
         assert!(check_table(&ok).is_ok());
         let dup = vec![Variable::real("a", 0), Variable::real("b", 0)];
         assert!(check_table(&dup).unwrap_err().contains("value reference 0"));
         let name = vec![Variable::real("a", 0), Variable::integer("a", 1)];
         assert!(check_table(&name).unwrap_err().contains("not unique"));
         let wrong = vec![Variable::integer("a", 0).start(1.5)];
-        assert!(check_table(&wrong).unwrap_err().contains("start value is Real"));
+        assert!(check_table(&wrong)
+            .unwrap_err()
+            .contains("start value is Real"));
         let cont = vec![Variable::integer("a", 0).variability(Variability::Continuous)];
         assert!(check_table(&cont).is_err());
     }

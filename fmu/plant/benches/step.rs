@@ -6,11 +6,18 @@ use nao_plant::{DribblingParams, MountainCarParams, Plant, PlantConfig, TaskConf
 fn bench(c: &mut Criterion) {
     let tasks = [
         ("kicking", TaskConfig::default()),
-        ("dribbling", TaskConfig::Dribbling(DribblingParams::default())),
-        ("mountain_car", TaskConfig::MountainCar3d(MountainCarParams::default())),
+        (
+            "dribbling",
+            TaskConfig::Dribbling(DribblingParams::default()),
+        ),
+        (
+            "mountain_car",
+            TaskConfig::MountainCar3d(MountainCarParams::default()),
+        ),
     ];
     for (name, task) in tasks {
-        let mut plant = Plant::new(PlantConfig::with_task(task), 1).unwrap_or_else(|e| panic!("{e}"));
+        let mut plant =
+            Plant::new(PlantConfig::with_task(task), 1).unwrap_or_else(|e| panic!("{e}"));
         c.bench_function(&format!("step/{name}"), |b| {
             b.iter(|| {
                 // A chasing policy keeps episodes realistic (pushes, resets).

@@ -36,12 +36,22 @@ pub enum ConfigError {
 }
 
 /// Checks that `value` is finite and inside `[min, max]`.
-pub(crate) fn check_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<(), ConfigError> {
+pub(crate) fn check_range(
+    field: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+) -> Result<(), ConfigError> {
     if !value.is_finite() {
         return Err(ConfigError::NonFinite { field, value });
     }
     if value < min || value > max {
-        return Err(ConfigError::OutOfRange { field, value, min, max });
+        return Err(ConfigError::OutOfRange {
+            field,
+            value,
+            min,
+            max,
+        });
     }
     Ok(())
 }
@@ -119,7 +129,10 @@ pub struct PlantConfig {
 impl PlantConfig {
     /// A default configuration for `task`.
     pub fn with_task(task: TaskConfig) -> Self {
-        Self { task, ..Self::default() }
+        Self {
+            task,
+            ..Self::default()
+        }
     }
 
     /// Checks every parameter (finite, in range) and the task geometry.
@@ -158,13 +171,26 @@ mod tests {
     fn validation_rejects_bad_values() {
         let mut cfg = PlantConfig::default();
         cfg.walk.period = f64::NAN;
-        assert!(matches!(cfg.validate(), Err(ConfigError::NonFinite { field: "walk.period", .. })));
+        assert!(matches!(
+            cfg.validate(),
+            Err(ConfigError::NonFinite {
+                field: "walk.period",
+                ..
+            })
+        ));
         let mut cfg = PlantConfig::default();
         cfg.walk.substeps = 0;
-        assert!(matches!(cfg.validate(), Err(ConfigError::OutOfRange { .. })));
-        let mut p = KickingParams::default();
-        p.ball_to_goal = 8000.0;
-        assert!(PlantConfig::with_task(TaskConfig::Kicking(p)).validate().is_err());
+        assert!(matches!(
+            cfg.validate(),
+            Err(ConfigError::OutOfRange { .. })
+        ));
+        let p = KickingParams {
+            ball_to_goal: 8000.0,
+            ..KickingParams::default()
+        };
+        assert!(PlantConfig::with_task(TaskConfig::Kicking(p))
+            .validate()
+            .is_err());
         assert!(PlantConfig::default().validate().is_ok());
     }
 }

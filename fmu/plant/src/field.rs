@@ -20,7 +20,11 @@ pub struct FieldParams {
 
 impl Default for FieldParams {
     fn default() -> Self {
-        Self { length: 9000.0, width: 6000.0, goal_half_width: 750.0 }
+        Self {
+            length: 9000.0,
+            width: 6000.0,
+            goal_half_width: 750.0,
+        }
     }
 }
 
@@ -39,7 +43,12 @@ impl FieldParams {
     pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         check_range("field.length", self.length, 1.0, 1e6)?;
         check_range("field.width", self.width, 1.0, 1e6)?;
-        check_range("field.goal_half_width", self.goal_half_width, 0.0, self.width / 2.0)?;
+        check_range(
+            "field.goal_half_width",
+            self.goal_half_width,
+            0.0,
+            self.width / 2.0,
+        )?;
         Ok(())
     }
 
@@ -75,11 +84,19 @@ impl FieldParams {
         };
         let exit = exit_x.min(exit_y).max(0.0);
         if distance < exit {
-            return BallPath { end: start + dir * distance, goal: false, leaves_field: false };
+            return BallPath {
+                end: start + dir * distance,
+                goal: false,
+                leaves_field: false,
+            };
         }
         let end = start + dir * exit;
         let goal = exit_x <= exit_y && dir.x > 0.0 && end.y.abs() < self.goal_half_width;
-        BallPath { end, goal, leaves_field: true }
+        BallPath {
+            end,
+            goal,
+            leaves_field: true,
+        }
     }
 }
 

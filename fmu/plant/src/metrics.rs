@@ -56,7 +56,9 @@ impl EndCause {
 
     /// The cause of a stable integer code.
     pub fn from_code(code: i32) -> Option<Self> {
-        usize::try_from(code).ok().and_then(|i| Self::ALL.get(i).copied())
+        usize::try_from(code)
+            .ok()
+            .and_then(|i| Self::ALL.get(i).copied())
     }
 
     /// The stable snake_case name.
@@ -139,7 +141,11 @@ impl Accumulator {
         let n = self.steps.max(1) as f64;
         let s_fmax_pct = 100.0 * self.forward_speed_sum / n / vx_max;
         let t_fs_pct = 100.0 * self.fault_steps as f64 / n;
-        DribblingIndices { s_fmax_pct, t_fs_pct, fitness: ((100.0 - s_fmax_pct) + t_fs_pct) / 2.0 }
+        DribblingIndices {
+            s_fmax_pct,
+            t_fs_pct,
+            fitness: ((100.0 - s_fmax_pct) + t_fs_pct) / 2.0,
+        }
     }
 }
 
@@ -163,7 +169,12 @@ mod tests {
 
     #[test]
     fn fitness_formula() {
-        let acc = Accumulator { steps: 10, returns: [0.0; 3], forward_speed_sum: 10.0 * 60.0, fault_steps: 3 };
+        let acc = Accumulator {
+            steps: 10,
+            returns: [0.0; 3],
+            forward_speed_sum: 10.0 * 60.0,
+            fault_steps: 3,
+        };
         let d = acc.dribbling(100.0);
         assert!((d.s_fmax_pct - 60.0).abs() < 1e-12);
         assert!((d.t_fs_pct - 30.0).abs() < 1e-12);

@@ -34,8 +34,17 @@ impl Observation {
         } else {
             0.0
         };
-        let gamma = if local.coords.norm() > 0.0 { heading_deg(&local.coords) } else { 0.0 };
-        Self { rho: local.coords.norm(), gamma, phi, psi: to_target.norm() }
+        let gamma = if local.coords.norm() > 0.0 {
+            heading_deg(&local.coords)
+        } else {
+            0.0
+        };
+        Self {
+            rho: local.coords.norm(),
+            gamma,
+            phi,
+            psi: to_target.norm(),
+        }
     }
 
     /// What the robot perceives: with B-Human's perception on, the ball is seen with a
@@ -64,7 +73,12 @@ impl Observation {
         for x in &mut f {
             *x = 1.0 + p.perception_noise * rng.gen_range(-1.0..=1.0);
         }
-        Self { rho: o.rho * f[0], gamma: o.gamma * f[1], phi: o.phi * f[2], psi: o.psi * f[3] }
+        Self {
+            rho: o.rho * f[0],
+            gamma: o.gamma * f[1],
+            phi: o.phi * f[2],
+            psi: o.psi * f[3],
+        }
     }
 
     /// As the plant's observation vector `[rho, gamma, phi, psi]`.
@@ -75,10 +89,19 @@ impl Observation {
 
 /// The robot pose at `distance` mm from `ball` such that the ball sits at bearing
 /// `gamma` deg in the robot frame and the robot-ball-target angle is `phi` deg.
-pub fn pose_for(ball: &Point2<f64>, target: &Point2<f64>, distance: f64, gamma: f64, phi: f64) -> Isometry2<f64> {
+pub fn pose_for(
+    ball: &Point2<f64>,
+    target: &Point2<f64>,
+    distance: f64,
+    gamma: f64,
+    phi: f64,
+) -> Isometry2<f64> {
     let bearing = heading_deg(&(target - ball)) - phi; // direction robot -> ball
     let robot = ball - unit_deg(bearing) * distance;
-    Isometry2::new(Vector2::new(robot.x, robot.y), (bearing - gamma).to_radians())
+    Isometry2::new(
+        Vector2::new(robot.x, robot.y),
+        (bearing - gamma).to_radians(),
+    )
 }
 
 #[cfg(test)]
@@ -103,7 +126,12 @@ mod tests {
         let right = Observation::exact(&facing(-1000.0, -100.0), &ball, &target);
         assert!((right.phi + 0.1f64.atan().to_degrees()).abs() < 1e-9);
         // Robot beyond the ball: phi near 180.
-        assert!(Observation::exact(&facing(1000.0, 1.0), &ball, &target).phi.abs() > 179.0);
+        assert!(
+            Observation::exact(&facing(1000.0, 1.0), &ball, &target)
+                .phi
+                .abs()
+                > 179.0
+        );
     }
 
     #[test]
@@ -119,9 +147,15 @@ mod tests {
     #[test]
     fn pose_for_inverts_the_observation() {
         let (ball, target) = (Point2::new(3000.0, 0.0), Point2::new(4500.0, 0.0));
-        for &(d, g, ph) in &[(1000.0, 10.0, -45.0), (950.0, -29.0, 89.0), (247.5, 0.0, 0.0)] {
+        for &(d, g, ph) in &[
+            (1000.0, 10.0, -45.0),
+            (950.0, -29.0, 89.0),
+            (247.5, 0.0, 0.0),
+        ] {
             let o = Observation::exact(&pose_for(&ball, &target, d, g, ph), &ball, &target);
-            assert!((o.rho - d).abs() < 1e-9 && (o.gamma - g).abs() < 1e-9 && (o.phi - ph).abs() < 1e-9);
+            assert!(
+                (o.rho - d).abs() < 1e-9 && (o.gamma - g).abs() < 1e-9 && (o.phi - ph).abs() < 1e-9
+            );
         }
     }
 

@@ -20,13 +20,20 @@ pub struct WalkParams {
     /// (dimensionless). Notes: 0.3. Set 0 for a noise-free walk.
     pub speed_noise_sigma: f64,
     /// Clip of the speed factor per axis `[x, y, theta]`: the factor stays in `1 +- bound`.
-    /// Notes: `[0.15, 0.15, 0.03]`.
+    /// Notes: `[0.15, 0.15, 0.03]`, written "1 +- NOISE [0.15, 0.15, 0.03]". We read the
+    /// bound as absolute (not scaled by NOISE = 0.01): only then do the authors' kicking
+    /// sources score (HQ about 20 %, as in the paper); see the README.
     pub speed_noise_bound: [f64; 3],
 }
 
 impl Default for WalkParams {
     fn default() -> Self {
-        Self { period: 0.2, substeps: 4, speed_noise_sigma: 0.3, speed_noise_bound: [0.15, 0.15, 0.03] }
+        Self {
+            period: 0.2,
+            substeps: 4,
+            speed_noise_sigma: 0.3,
+            speed_noise_bound: [0.15, 0.15, 0.03],
+        }
     }
 }
 
@@ -96,10 +103,25 @@ impl RealismParams {
             check_range("realism.odometry_scale", s, 0.0, 2.0)?;
         }
         check_range("realism.bearing_sigma", self.bearing_sigma, 0.0, 90.0)?;
-        check_range("realism.distance_sigma_near", self.distance_sigma_near, 0.0, 1e4)?;
-        check_range("realism.distance_sigma_far", self.distance_sigma_far, 0.0, 1e4)?;
+        check_range(
+            "realism.distance_sigma_near",
+            self.distance_sigma_near,
+            0.0,
+            1e4,
+        )?;
+        check_range(
+            "realism.distance_sigma_far",
+            self.distance_sigma_far,
+            0.0,
+            1e4,
+        )?;
         check_range("realism.near_distance", self.near_distance, 0.0, 1e5)?;
-        check_range("realism.far_distance", self.far_distance, self.near_distance + 1.0, 1e5)?;
+        check_range(
+            "realism.far_distance",
+            self.far_distance,
+            self.near_distance + 1.0,
+            1e5,
+        )?;
         Ok(())
     }
 
@@ -136,7 +158,7 @@ pub struct SoccerParams {
     pub push_speed_noise: f64,
     /// Push heading noise in deg: heading = bearing robot->ball + this * n0. Notes: 20.
     pub push_heading_noise: f64,
-    /// The authors' NOISE level; the push noises are `n = clip(0.8 NOISE N(0, 1), +-noise_clip)`.
+    /// The authors' NOISE level of the push noises `n = clip(0.8 NOISE N(0, 1), +-noise_clip)`.
     /// Notes: 0.01 (kicking experiments), 0.1 (dribbling).
     pub noise: f64,
     /// Clip of the push noise draws n0, n1. Notes: 2.
@@ -184,14 +206,24 @@ impl SoccerParams {
     pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         for i in 0..3 {
             check_range("soccer.action_min", self.action_min[i], -1e4, 1e4)?;
-            check_range("soccer.action_max", self.action_max[i], self.action_min[i], 1e4)?;
+            check_range(
+                "soccer.action_max",
+                self.action_max[i],
+                self.action_min[i],
+                1e4,
+            )?;
             check_range("soccer.rate_limit", self.rate_limit[i], 0.0, 1e5)?;
         }
         check_range("soccer.ball_decel", self.ball_decel, 1e-3, 1e6)?;
         check_range("soccer.push_radius", self.push_radius, 0.0, 1e4)?;
         check_range("soccer.push_speed_gain", self.push_speed_gain, 0.0, 1e4)?;
         check_range("soccer.push_speed_noise", self.push_speed_noise, 0.0, 1e5)?;
-        check_range("soccer.push_heading_noise", self.push_heading_noise, 0.0, 180.0)?;
+        check_range(
+            "soccer.push_heading_noise",
+            self.push_heading_noise,
+            0.0,
+            180.0,
+        )?;
         check_range("soccer.noise", self.noise, 0.0, 10.0)?;
         check_range("soccer.noise_clip", self.noise_clip, 0.0, 100.0)?;
         check_range("soccer.perception_noise", self.perception_noise, 0.0, 1.0)?;

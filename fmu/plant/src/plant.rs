@@ -99,7 +99,12 @@ struct RngState {
 impl RngState {
     fn of(rng: &ChaCha8Rng) -> Self {
         let pos = rng.get_word_pos();
-        Self { seed: rng.get_seed(), stream: rng.get_stream(), word_pos_hi: (pos >> 64) as u64, word_pos_lo: pos as u64 }
+        Self {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos_hi: (pos >> 64) as u64,
+            word_pos_lo: pos as u64,
+        }
     }
 
     fn rng(&self) -> ChaCha8Rng {
@@ -141,9 +146,29 @@ impl Plant {
     pub fn new(config: PlantConfig, seed: u64) -> Result<Self, ConfigError> {
         config.validate()?;
         let rng = ChaCha8Rng::seed_from_u64(seed);
-        let blank = StepOutput { obs: [0.0; 4], rewards: [0.0; 3], done: false, time: 0.0, end: EndCause::Running, action_fault: false };
-        let state = TaskState::MountainCar(MountainCar { pos: [0.0; 2], vel: [0.0; 2], reached: [false; 2], steps: 0 });
-        let mut plant = Self { config, rng, state, output: blank, episode: 0, acc: Accumulator::default(), last: None };
+        let blank = StepOutput {
+            obs: [0.0; 4],
+            rewards: [0.0; 3],
+            done: false,
+            time: 0.0,
+            end: EndCause::Running,
+            action_fault: false,
+        };
+        let state = TaskState::MountainCar(MountainCar {
+            pos: [0.0; 2],
+            vel: [0.0; 2],
+            reached: [false; 2],
+            steps: 0,
+        });
+        let mut plant = Self {
+            config,
+            rng,
+            state,
+            output: blank,
+            episode: 0,
+            acc: Accumulator::default(),
+            last: None,
+        };
         plant.reset();
         Ok(plant)
     }
@@ -226,7 +251,14 @@ impl Plant {
         self.acc.fault_steps += u64::from(s.fault);
         let end = s.end.unwrap_or(EndCause::Running);
         let time = self.acc.steps as f64 * self.control_period();
-        self.output = StepOutput { obs: s.obs, rewards: s.rewards, done: s.end.is_some(), time, end, action_fault: fault };
+        self.output = StepOutput {
+            obs: s.obs,
+            rewards: s.rewards,
+            done: s.end.is_some(),
+            time,
+            end,
+            action_fault: fault,
+        };
         if s.end.is_some() {
             self.last = Some(self.metrics(end, time));
         }
@@ -237,12 +269,28 @@ impl Plant {
         let c = &self.config;
         let rng = &mut self.rng;
         match (&mut self.state, &c.task) {
-            (TaskState::Kicking(t), TaskConfig::Kicking(p)) => {
-                t.step(a, p, Models { soccer: &p.soccer, walk: &c.walk, realism: &c.realism }, &c.field, rng)
-            }
-            (TaskState::Dribbling(t), TaskConfig::Dribbling(p)) => {
-                t.step(a, p, Models { soccer: &p.soccer, walk: &c.walk, realism: &c.realism }, &c.field, rng)
-            }
+            (TaskState::Kicking(t), TaskConfig::Kicking(p)) => t.step(
+                a,
+                p,
+                Models {
+                    soccer: &p.soccer,
+                    walk: &c.walk,
+                    realism: &c.realism,
+                },
+                &c.field,
+                rng,
+            ),
+            (TaskState::Dribbling(t), TaskConfig::Dribbling(p)) => t.step(
+                a,
+                p,
+                Models {
+                    soccer: &p.soccer,
+                    walk: &c.walk,
+                    realism: &c.realism,
+                },
+                &c.field,
+                rng,
+            ),
             (TaskState::MountainCar(t), TaskConfig::MountainCar3d(p)) => t.step(a, p),
             // The state is always built from the config's task (reset, restore).
             _ => TaskStep::new(self.output.obs, [0.0; 3]),
@@ -276,13 +324,27 @@ impl Plant {
         let obs = match &c.task {
             TaskConfig::Kicking(p) => {
                 let t = Kicking::reset(p, &c.field, rng);
-                let obs = t.world.perceive(Models { soccer: &p.soccer, walk: &c.walk, realism: &c.realism }, rng);
+                let obs = t.world.perceive(
+                    Models {
+                        soccer: &p.soccer,
+                        walk: &c.walk,
+                        realism: &c.realism,
+                    },
+                    rng,
+                );
                 self.state = TaskState::Kicking(t);
                 obs.to_array()
             }
             TaskConfig::Dribbling(p) => {
                 let t = Dribbling::reset(p, rng);
-                let obs = t.world.perceive(Models { soccer: &p.soccer, walk: &c.walk, realism: &c.realism }, rng);
+                let obs = t.world.perceive(
+                    Models {
+                        soccer: &p.soccer,
+                        walk: &c.walk,
+                        realism: &c.realism,
+                    },
+                    rng,
+                );
                 self.state = TaskState::Dribbling(t);
                 obs.to_array()
             }
@@ -293,7 +355,14 @@ impl Plant {
             }
         };
         self.acc = Accumulator::default();
-        self.output = StepOutput { obs, rewards: [0.0; 3], done: false, time: 0.0, end: EndCause::Running, action_fault: false };
+        self.output = StepOutput {
+            obs,
+            rewards: [0.0; 3],
+            done: false,
+            time: 0.0,
+            end: EndCause::Running,
+            action_fault: false,
+        };
     }
 
     /// Robot and ball (or the two cars), true values.
@@ -309,7 +378,10 @@ impl Plant {
         match &self.state {
             TaskState::Kicking(t) => soccer(&t.world),
             TaskState::Dribbling(t) => soccer(&t.world),
-            TaskState::MountainCar(t) => WorldView::MountainCar { position: t.pos, velocity: t.vel },
+            TaskState::MountainCar(t) => WorldView::MountainCar {
+                position: t.pos,
+                velocity: t.vel,
+            },
         }
     }
 
@@ -335,7 +407,10 @@ impl Plant {
     pub fn restore(&mut self, bytes: &[u8]) -> Result<(), SnapshotError> {
         let s: Snapshot = serde_json::from_slice(bytes)?;
         if s.version != SNAPSHOT_VERSION {
-            return Err(SnapshotError::Version { found: s.version, expected: SNAPSHOT_VERSION });
+            return Err(SnapshotError::Version {
+                found: s.version,
+                expected: SNAPSHOT_VERSION,
+            });
         }
         s.config.validate()?;
         let matches = matches!(
@@ -347,7 +422,31 @@ impl Plant {
         if !matches {
             return Err(SnapshotError::TaskMismatch);
         }
-        *self = Self { config: s.config, rng: s.rng.rng(), state: s.state, output: s.output, episode: s.episode, acc: s.acc, last: s.last };
+        *self = Self {
+            config: s.config,
+            rng: s.rng.rng(),
+            state: s.state,
+            output: s.output,
+            episode: s.episode,
+            acc: s.acc,
+            last: s.last,
+        };
         Ok(())
     }
 }
+
+#[cfg(test)]
+impl Plant {
+    /// Test hook: the soccer world of the running episode.
+    pub(crate) fn soccer_world_mut(&mut self) -> Option<&mut SoccerWorld> {
+        match &mut self.state {
+            TaskState::Kicking(t) => Some(&mut t.world),
+            TaskState::Dribbling(t) => Some(&mut t.world),
+            TaskState::MountainCar(_) => None,
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "plant_tests.rs"]
+mod tests;

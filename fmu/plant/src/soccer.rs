@@ -40,7 +40,12 @@ pub(crate) struct SoccerWorld {
 
 impl SoccerWorld {
     pub fn new(pose: Isometry2<f64>, ball: Point2<f64>, target: Point2<f64>) -> Self {
-        Self { walk: Walk::standing(pose), ball: Ball::at_rest(ball), target, time: 0.0 }
+        Self {
+            walk: Walk::standing(pose),
+            ball: Ball::at_rest(ball),
+            target,
+            time: 0.0,
+        }
     }
 
     pub fn robot(&self) -> Point2<f64> {
@@ -52,12 +57,25 @@ impl SoccerWorld {
     }
 
     pub fn perceive<R: Rng>(&self, m: Models<'_>, rng: &mut R) -> Observation {
-        Observation::perceived(&self.walk.pose, &self.ball.pos, &self.target, m.soccer, m.realism, rng)
+        Observation::perceived(
+            &self.walk.pose,
+            &self.ball.pos,
+            &self.target,
+            m.soccer,
+            m.realism,
+            rng,
+        )
     }
 
     /// One control period with `action`. With [`Contact::Kick`] it returns the push, if any;
     /// the robot is then stopped and the ball is left for the caller to roll.
-    pub fn advance<R: Rng>(&mut self, action: [f64; 3], m: Models<'_>, contact: Contact, rng: &mut R) -> Option<Push> {
+    pub fn advance<R: Rng>(
+        &mut self,
+        action: [f64; 3],
+        m: Models<'_>,
+        contact: Contact,
+        rng: &mut R,
+    ) -> Option<Push> {
         let p = m.soccer;
         self.walk.set_command(action, p, m.realism);
         let v = self.walk.noisy_command(m.walk, m.realism, rng);
@@ -68,9 +86,17 @@ impl SoccerWorld {
             let robot = self.robot();
             if (self.ball.pos - robot).norm() < p.push_radius {
                 let clip = p.noise_clip;
-                let mut draw = || (0.8 * p.noise * rng.sample::<f64, _>(StandardNormal)).clamp(-clip, clip);
+                let mut draw =
+                    || (0.8 * p.noise * rng.sample::<f64, _>(StandardNormal)).clamp(-clip, clip);
                 let (n0, n1) = (draw(), draw());
-                let pushed = push(&robot, &self.walk.world_velocity(), &self.ball.pos, p, n0, n1);
+                let pushed = push(
+                    &robot,
+                    &self.walk.world_velocity(),
+                    &self.ball.pos,
+                    p,
+                    n0,
+                    n1,
+                );
                 self.ball.vel = pushed.velocity();
                 if contact == Contact::Kick {
                     self.walk.stop();

@@ -25,7 +25,13 @@ pub struct Walk {
 impl Walk {
     /// A robot standing still at `pose`.
     pub fn standing(pose: Isometry2<f64>) -> Self {
-        Self { pose, command: [0.0; 3], velocity: [0.0; 3], delayed: [0.0; 3], step_clock: 0.0 }
+        Self {
+            pose,
+            command: [0.0; 3],
+            velocity: [0.0; 3],
+            delayed: [0.0; 3],
+            step_clock: 0.0,
+        }
     }
 
     /// Heading in degrees, in (-180, 180].
@@ -41,7 +47,11 @@ impl Walk {
     /// Takes the action of this period (the previous one under latency), clips it to the
     /// task's limits and moves the command towards it by at most the rate limit.
     pub fn set_command(&mut self, action: [f64; 3], p: &SoccerParams, r: &RealismParams) {
-        let target = if r.latency { std::mem::replace(&mut self.delayed, action) } else { action };
+        let target = if r.latency {
+            std::mem::replace(&mut self.delayed, action)
+        } else {
+            action
+        };
         for (i, &a) in target.iter().enumerate() {
             let a = a.clamp(p.action_min[i], p.action_max[i]);
             let c = self.command[i];
@@ -51,14 +61,19 @@ impl Walk {
 
     /// The command scaled by one speed-noise draw, `clip(1 + sigma N, 1 +- bound_i)` per axis,
     /// and by the odometry scale.
-    pub fn noisy_command<R: Rng>(&self, w: &WalkParams, r: &RealismParams, rng: &mut R) -> [f64; 3] {
+    pub fn noisy_command<R: Rng>(
+        &self,
+        w: &WalkParams,
+        r: &RealismParams,
+        rng: &mut R,
+    ) -> [f64; 3] {
         let n: f64 = rng.sample(StandardNormal);
-        let mut v = [0.0; 3];
-        for i in 0..3 {
+        std::array::from_fn(|i| {
             let b = w.speed_noise_bound[i];
-            v[i] = self.command[i] * (1.0 + w.speed_noise_sigma * n).clamp(1.0 - b, 1.0 + b) * r.odometry_scale[i];
-        }
-        v
+            self.command[i]
+                * (1.0 + w.speed_noise_sigma * n).clamp(1.0 - b, 1.0 + b)
+                * r.odometry_scale[i]
+        })
     }
 
     /// Executes `v` for `dt` s: immediately, or at the next walk-step boundary when
@@ -91,29 +106,40 @@ mod tests {
     use rand::SeedableRng;
 
     fn quiet() -> WalkParams {
-        WalkParams { speed_noise_sigma: 0.0, ..WalkParams::default() }
+        WalkParams {
+            speed_noise_sigma: 0.0,
+            ..WalkParams::default()
+        }
     }
 
     #[test]
     fn straight_walk_covers_v_t() {
-        let (p, r, w) = (SoccerParams::default(), RealismParams::default(), quiet());
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let start = Isometry2::new(Vector2::new(-1000.0, 200.0), 30f64.to_radians());
-        let mut walk = Walk::standing(start);
-        let steps = 50;
-        for _ in 0..steps {
-            walk.set_command([100.0, 0.0, 0.0], &p, &r);
-            let v = walk.noisy_command(&w, &r, &mut rng);
-            for _ in 0..w.substeps {
-                walk.substep(v, w.period / f64::from(w.substeps), &r);
+        // Exact, then with a 0.9 odometry scale (the executed distance shrinks by 10 %).
+        for scale in [1.0, 0.9] {
+            let p = SoccerParams::default();
+            let r = RealismParams {
+                odometry_scale: [scale; 3],
+                ..RealismParams::default()
+            };
+            let w = quiet();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+            let start = Isometry2::new(Vector2::new(-1000.0, 200.0), 30f64.to_radians());
+            let mut walk = Walk::standing(start);
+            let steps = 50;
+            for _ in 0..steps {
+                walk.set_command([100.0, 0.0, 0.0], &p, &r);
+                let v = walk.noisy_command(&w, &r, &mut rng);
+                for _ in 0..w.substeps {
+                    walk.substep(v, w.period / f64::from(w.substeps), &r);
+                }
             }
+            // Ramp 40, 80, then 100 mm/s: 0.2 (60 + 20) mm lost against 100 mm/s throughout.
+            let dist = scale * (100.0 * 0.2 * steps as f64 - 0.2 * (60.0 + 20.0));
+            let moved = walk.pose.translation.vector - start.translation.vector;
+            assert!((moved.norm() - dist).abs() < 1e-9, "{}", moved.norm());
+            assert!((crate::field::heading_deg(&moved) - 30.0).abs() < 1e-9);
+            assert!((walk.heading_deg() - 30.0).abs() < 1e-9);
         }
-        // Ramp 40, 80, then 100 mm/s: 0.2 (40 + 80) mm lost against 100 mm/s from the start.
-        let dist = 100.0 * 0.2 * steps as f64 - 0.2 * (60.0 + 20.0);
-        let moved = walk.pose.translation.vector - start.translation.vector;
-        assert!((moved.norm() - dist).abs() < 1e-9, "{}", moved.norm());
-        assert!((crate::field::heading_deg(&moved) - 30.0).abs() < 1e-9);
-        assert!((walk.heading_deg() - 30.0).abs() < 1e-9);
     }
 
     #[test]
@@ -125,12 +151,14 @@ mod tests {
         for _ in 0..n {
             walk.substep([100.0, 0.0, 18.0], dt, &r);
         }
-        // Exact circle radius v / omega; Euler chords differ by O(dt).
+        // Exact circle radius v / omega. The Euler polygon (chords along the old heading) has
+        // its centre and phase shifted by v dt / 2 each: the error stays below v dt.
         let radius = 100.0 / 18f64.to_radians();
         let th = (18.0 * dt * n as f64).to_radians();
         let exact = Vector2::new(radius * th.sin(), radius * (1.0 - th.cos()));
-        assert!((walk.pose.translation.vector - exact).norm() < 0.01 * radius);
-        assert!((walk.heading_deg() - crate::field::wrap_deg(18.0 * dt * n as f64)).abs() < 1e-9);
+        let err = (walk.pose.translation.vector - exact).norm();
+        assert!(err <= 100.0 * dt * 1.001 && err > 0.0, "{err} {radius}");
+        assert!(crate::field::wrap_deg(walk.heading_deg() - 18.0 * dt * n as f64).abs() < 1e-9);
     }
 
     #[test]
@@ -139,10 +167,14 @@ mod tests {
         let mut walk = Walk::standing(Isometry2::identity());
         let mut prev = walk.command;
         for k in 0..40 {
-            let a = if k % 10 < 5 { [500.0, -500.0, 500.0] } else { [-500.0, 500.0, -500.0] };
+            let a = if k % 10 < 5 {
+                [500.0, -500.0, 500.0]
+            } else {
+                [-500.0, 500.0, -500.0]
+            };
             walk.set_command(a, &p, &r);
-            for i in 0..3 {
-                assert!((walk.command[i] - prev[i]).abs() <= p.rate_limit[i] + 1e-12);
+            for (i, prev) in prev.iter().enumerate() {
+                assert!((walk.command[i] - prev).abs() <= p.rate_limit[i] + 1e-12);
                 assert!(walk.command[i] >= p.action_min[i] && walk.command[i] <= p.action_max[i]);
             }
             prev = walk.command;
@@ -156,7 +188,11 @@ mod tests {
     #[test]
     fn latency_and_walk_step_hold() {
         let p = SoccerParams::default();
-        let r = RealismParams { latency: true, hold_walk_step: true, ..RealismParams::default() };
+        let r = RealismParams {
+            latency: true,
+            hold_walk_step: true,
+            ..RealismParams::default()
+        };
         let mut walk = Walk::standing(Isometry2::identity());
         walk.set_command([30.0, 0.0, 0.0], &p, &r);
         assert_eq!(walk.command, [0.0; 3]);

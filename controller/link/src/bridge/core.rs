@@ -224,9 +224,7 @@ impl<P: CommandPolicy> BridgeCore<P> {
             Some("phi")
         } else if !dist(s.psi) {
             Some("psi")
-        } else if !coord(s.odometry[0]) || !coord(s.odometry[1]) {
-            Some("odometry")
-        } else if !s.odometry[2].is_finite() {
+        } else if !coord(s.odometry[0]) || !coord(s.odometry[1]) || !s.odometry[2].is_finite() {
             Some("odometry")
         } else {
             None
@@ -262,14 +260,21 @@ mod tests {
     }
 
     fn core() -> BridgeCore<fn(&RobotState) -> [f64; 3]> {
-        BridgeCore::new("nao", BridgeParams::default(), hq as fn(&RobotState) -> [f64; 3], T0)
+        BridgeCore::new(
+            "nao",
+            BridgeParams::default(),
+            hq as fn(&RobotState) -> [f64; 3],
+            T0,
+        )
     }
 
     #[test]
     fn a_state_gets_the_policy_command() {
         let mut c = core();
         let d = c.on_state(&state(0, T0), T0 + 5 * MS);
-        let Decision::Command(cmd) = d else { panic!("{d:?}") };
+        let Decision::Command(cmd) = d else {
+            panic!("{d:?}")
+        };
         assert_eq!(cmd.velocity(), [120.0, 2.0, 10.0]);
         assert_eq!((cmd.utime, cmd.seq, cmd.ttl_ms), (T0 + 5 * MS, 0, 600));
         assert_eq!(c.stats().accepted, 1);
@@ -278,11 +283,16 @@ mod tests {
     #[test]
     fn watchdog_fires_at_the_stated_time_and_not_before() {
         let mut c = core();
-        assert!(matches!(c.on_state(&state(0, T0), T0), Decision::Command(_)));
+        assert!(matches!(
+            c.on_state(&state(0, T0), T0),
+            Decision::Command(_)
+        ));
         // 0.8 s after the last fresh state, not 1 us before.
         assert_eq!(c.on_tick(T0 + 800 * MS - 1), Tick::Idle);
         assert!(!c.is_stale());
-        let Tick::WatchdogFired(z) = c.on_tick(T0 + 800 * MS) else { panic!() };
+        let Tick::WatchdogFired(z) = c.on_tick(T0 + 800 * MS) else {
+            panic!()
+        };
         assert_eq!(z.velocity(), [0.0; 3]);
         assert!(c.is_stale());
         // Repeated once per period while stale, counted once as a trip.
@@ -292,7 +302,10 @@ mod tests {
         assert_eq!(c.stats().watchdog_zeros, 2);
         // A fresh state clears it; the next trip is counted again.
         let now = T0 + 1100 * MS;
-        assert!(matches!(c.on_state(&state(1, now), now), Decision::Command(_)));
+        assert!(matches!(
+            c.on_state(&state(1, now), now),
+            Decision::Command(_)
+        ));
         assert!(!c.is_stale());
         assert_eq!(c.on_tick(now + 799 * MS), Tick::Idle);
         assert!(matches!(c.on_tick(now + 800 * MS), Tick::WatchdogFired(_)));
@@ -308,7 +321,10 @@ mod tests {
 
     #[test]
     fn a_watchdog_parameter_of_half_a_second_is_honoured() {
-        let params = BridgeParams { watchdog_s: 0.5, ..BridgeParams::default() };
+        let params = BridgeParams {
+            watchdog_s: 0.5,
+            ..BridgeParams::default()
+        };
         let mut c = BridgeCore::new("nao", params, hq as fn(&RobotState) -> [f64; 3], T0);
         assert_eq!(c.on_tick(T0 + 499 * MS), Tick::Idle);
         assert!(matches!(c.on_tick(T0 + 500 * MS), Tick::WatchdogFired(_)));
@@ -317,20 +333,38 @@ mod tests {
     #[test]
     fn duplicates_out_of_order_and_late_are_dropped_and_counted() {
         let mut c = core();
-        assert!(matches!(c.on_state(&state(5, T0), T0), Decision::Command(_)));
-        assert_eq!(c.on_state(&state(5, T0), T0), Decision::Drop(DropReason::Duplicate));
-        assert_eq!(c.on_state(&state(3, T0), T0), Decision::Drop(DropReason::OutOfOrder));
+        assert!(matches!(
+            c.on_state(&state(5, T0), T0),
+            Decision::Command(_)
+        ));
+        assert_eq!(
+            c.on_state(&state(5, T0), T0),
+            Decision::Drop(DropReason::Duplicate)
+        );
+        assert_eq!(
+            c.on_state(&state(3, T0), T0),
+            Decision::Drop(DropReason::OutOfOrder)
+        );
         // Gaps are fine (loss), as long as the sequence moves forward.
-        assert!(matches!(c.on_state(&state(9, T0), T0 + MS), Decision::Command(_)));
+        assert!(matches!(
+            c.on_state(&state(9, T0), T0 + MS),
+            Decision::Command(_)
+        ));
         // Late: utime more than 0.8 s before now.
         let now = T0 + 2000 * MS;
         assert_eq!(
             c.on_state(&state(10, now - 801 * MS), now),
             Decision::Drop(DropReason::Late)
         );
-        assert!(matches!(c.on_state(&state(11, now - 800 * MS), now), Decision::Command(_)));
+        assert!(matches!(
+            c.on_state(&state(11, now - 800 * MS), now),
+            Decision::Command(_)
+        ));
         let s = c.stats();
-        assert_eq!((s.duplicates, s.out_of_order, s.late, s.accepted, s.received), (1, 1, 1, 3, 6));
+        assert_eq!(
+            (s.duplicates, s.out_of_order, s.late, s.accepted, s.received),
+            (1, 1, 1, 3, 6)
+        );
         // Dropped states do not feed the watchdog.
         assert_eq!(c.on_tick(now + 799 * MS), Tick::Idle);
     }
@@ -338,7 +372,8 @@ mod tests {
     #[test]
     fn nan_and_out_of_range_states_are_rejected() {
         let mut c = core();
-        let cases: [(fn(&mut RobotState), &str); 6] = [
+        type Spoil = fn(&mut RobotState);
+        let cases: [(Spoil, &str); 6] = [
             (|s| s.rho = f64::NAN, "rho"),
             (|s| s.rho = -1.0, "rho"),
             (|s| s.gamma = 181.0, "gamma"),
@@ -349,30 +384,47 @@ mod tests {
         for (i, (spoil, member)) in cases.iter().enumerate() {
             let mut s = state(i as i64, T0);
             spoil(&mut s);
-            assert_eq!(c.on_state(&s, T0), Decision::Drop(DropReason::Invalid(member)));
+            assert_eq!(
+                c.on_state(&s, T0),
+                Decision::Drop(DropReason::Invalid(member))
+            );
         }
         assert_eq!(c.stats().invalid, 6);
         assert_eq!(c.stats().accepted, 0);
         let mut other = state(100, T0);
         other.robot_id = "other".into();
-        assert_eq!(c.on_state(&other, T0), Decision::Drop(DropReason::WrongRobot));
+        assert_eq!(
+            c.on_state(&other, T0),
+            Decision::Drop(DropReason::WrongRobot)
+        );
     }
 
     #[test]
     fn commands_are_clamped_and_bad_policy_answers_zeroed() {
         let wild = |_: &RobotState| [500.0, -100.0, 45.0];
         let mut c = BridgeCore::new("nao", BridgeParams::default(), wild, T0);
-        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else { panic!() };
+        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else {
+            panic!()
+        };
         assert_eq!(cmd.velocity(), [120.0, -70.0, 30.0]);
         assert_eq!(c.stats().clamped, 1);
-        let mut c = BridgeCore::new("nao", BridgeParams::default(), |_: &RobotState| [f64::NAN, 0.0, 0.0], T0);
-        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else { panic!() };
+        let mut c = BridgeCore::new(
+            "nao",
+            BridgeParams::default(),
+            |_: &RobotState| [f64::NAN, 0.0, 0.0],
+            T0,
+        );
+        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else {
+            panic!()
+        };
         assert_eq!(cmd.velocity(), [0.0; 3]);
         assert_eq!(c.stats().policy_invalid, 1);
         // Negative forward speed clamps to 0 (kicking walks only forward).
         let back = |_: &RobotState| [-10.0, 0.0, 0.0];
         let mut c = BridgeCore::new("nao", BridgeParams::default(), back, T0);
-        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else { panic!() };
+        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else {
+            panic!()
+        };
         assert_eq!(cmd.vx, 0.0);
     }
 
@@ -381,8 +433,14 @@ mod tests {
         let mut c = core();
         let mut bytes = state(0, T0).encode().unwrap();
         bytes.truncate(20);
-        assert!(matches!(c.on_payload(&bytes, T0), Decision::Drop(DropReason::Malformed(_))));
-        assert!(matches!(c.on_payload(&[1, 2, 3], T0), Decision::Drop(DropReason::Malformed(_))));
+        assert!(matches!(
+            c.on_payload(&bytes, T0),
+            Decision::Drop(DropReason::Malformed(_))
+        ));
+        assert!(matches!(
+            c.on_payload(&[1, 2, 3], T0),
+            Decision::Drop(DropReason::Malformed(_))
+        ));
         assert_eq!(c.stats().malformed, 2);
         let good = state(1, T0).encode().unwrap();
         assert!(matches!(c.on_payload(&good, T0), Decision::Command(_)));

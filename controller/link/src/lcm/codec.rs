@@ -144,7 +144,8 @@ impl<'a> LcmReader<'a> {
 
     /// Reads a `double`.
     pub fn get_f64(&mut self) -> Result<f64, LcmError> {
-        self.take::<8>().map(|b| f64::from_bits(u64::from_be_bytes(b)))
+        self.take::<8>()
+            .map(|b| f64::from_bits(u64::from_be_bytes(b)))
     }
 
     /// Reads a `boolean`; only 0 and 1 are accepted.
@@ -247,7 +248,10 @@ mod tests {
         assert_eq!(r.get_string(), Err(LcmError::MissingNul { offset: 0 }));
         // Negative length.
         let mut r = LcmReader::new(&[0xff, 0xff, 0xff, 0xff, 0]);
-        assert!(matches!(r.get_string(), Err(LcmError::Length { len: -1, .. })));
+        assert!(matches!(
+            r.get_string(),
+            Err(LcmError::Length { len: -1, .. })
+        ));
         // Longer than the buffer.
         let mut r = LcmReader::new(&[0x7f, 0xff, 0xff, 0xff, 0]);
         assert!(matches!(r.get_string(), Err(LcmError::Length { .. })));
@@ -262,12 +266,21 @@ mod tests {
         let mut bytes = vec![0, 0, 0, 2];
         bytes.extend_from_slice(&[0; 8]);
         let mut r = LcmReader::new(&bytes);
-        assert!(matches!(r.get_len(8), Err(LcmError::Length { len: 2, max: 1, .. })));
+        assert!(matches!(
+            r.get_len(8),
+            Err(LcmError::Length { len: 2, max: 1, .. })
+        ));
     }
 
     #[test]
     fn booleans_other_than_0_1_are_errors() {
         let mut r = LcmReader::new(&[2]);
-        assert_eq!(r.get_bool(), Err(LcmError::Bool { offset: 0, value: 2 }));
+        assert_eq!(
+            r.get_bool(),
+            Err(LcmError::Bool {
+                offset: 0,
+                value: 2
+            })
+        );
     }
 }

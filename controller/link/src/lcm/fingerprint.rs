@@ -29,7 +29,11 @@ pub struct Member {
 impl Member {
     /// A scalar member.
     pub const fn scalar(name: &'static str, ty: &'static str) -> Self {
-        Self { name, ty, dims: &[] }
+        Self {
+            name,
+            ty,
+            dims: &[],
+        }
     }
 
     /// An array member.
@@ -104,7 +108,10 @@ mod tests {
     #[test]
     fn known_answer_lcm_example_t() {
         assert_eq!(base_hash(EXAMPLE_T) as u64, 0x1baa_9e29_b0fb_aa8b);
-        assert_eq!(fingerprint(EXAMPLE_T), 0x1baa_9e29_b0fb_aa8b_u64.rotate_left(1));
+        assert_eq!(
+            fingerprint(EXAMPLE_T),
+            0x1baa_9e29_b0fb_aa8b_u64.rotate_left(1)
+        );
     }
 
     #[test]

@@ -11,6 +11,8 @@ mod step_telemetry;
 mod walk_command;
 
 #[cfg(test)]
+mod fuzz_tests;
+#[cfg(test)]
 mod schema_tests;
 
 pub use episode_summary::EpisodeSummary;

@@ -82,7 +82,11 @@ fn parse(text: &str) -> Schema {
 /// lcm-gen's hash, written over u64 with an explicit sign-filling shift.
 fn schema_fingerprint(s: &Schema) -> u64 {
     fn upd(v: u64, c: i64) -> u64 {
-        let sra55 = if v >> 63 == 1 { (v >> 55) | !(u64::MAX >> 55) } else { v >> 55 };
+        let sra55 = if v >> 63 == 1 {
+            (v >> 55) | !(u64::MAX >> 55)
+        } else {
+            v >> 55
+        };
         ((v << 8) ^ sra55).wrapping_add(c as u64)
     }
     fn upd_str(mut v: u64, s: &str) -> u64 {
@@ -102,7 +106,7 @@ fn schema_fingerprint(s: &Schema) -> u64 {
             v = upd_str(v, size);
         }
     }
-    (v << 1) | (v >> 63)
+    v.rotate_left(1)
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -161,7 +165,11 @@ fn schema_decode(s: &Schema, bytes: &[u8]) -> HashMap<String, Value> {
         };
         out.insert(f.name.clone(), v);
     }
-    assert_eq!(pos, bytes.len(), "schema walk must consume the whole buffer");
+    assert_eq!(
+        pos,
+        bytes.len(),
+        "schema walk must consume the whole buffer"
+    );
     out
 }
 
@@ -179,7 +187,12 @@ fn check<M: LcmMessage>(text: &str, msg: &M, expected: Vec<(&str, Value)>) {
     let schema = parse(text);
     assert_eq!(schema.package, "naodrl");
     assert_eq!(format!("{}.{}", schema.package, schema.name), M::TYPE_NAME);
-    assert_eq!(schema_fingerprint(&schema), M::FINGERPRINT, "{}", M::TYPE_NAME);
+    assert_eq!(
+        schema_fingerprint(&schema),
+        M::FINGERPRINT,
+        "{}",
+        M::TYPE_NAME
+    );
     let names: Vec<&str> = schema.fields.iter().map(|f| f.name.as_str()).collect();
     let listed: Vec<&str> = expected.iter().map(|(n, _)| *n).collect();
     assert_eq!(names, listed, "member list of {}", M::TYPE_NAME);
@@ -340,7 +353,10 @@ fn independent_hash_reproduces_lcm_example_t() {
                 double orientation[4];\n int32_t num_ranges;\n int16_t ranges[num_ranges];\n \
                 string name;\n boolean enabled;\n}\n";
     let schema = parse(text);
-    assert_eq!(schema_fingerprint(&schema), 0x1baa_9e29_b0fb_aa8b_u64.rotate_left(1));
+    assert_eq!(
+        schema_fingerprint(&schema),
+        0x1baa_9e29_b0fb_aa8b_u64.rotate_left(1)
+    );
 }
 
 fn roundtrip<M: LcmMessage + PartialEq + std::fmt::Debug>(m: &M) {
@@ -361,7 +377,10 @@ fn roundtrip<M: LcmMessage + PartialEq + std::fmt::Debug>(m: &M) {
     // A wrong fingerprint is an error.
     let mut wrong = bytes;
     wrong[7] ^= 1;
-    assert!(matches!(M::decode(&wrong), Err(LcmError::Fingerprint { .. })));
+    assert!(matches!(
+        M::decode(&wrong),
+        Err(LcmError::Fingerprint { .. })
+    ));
 }
 
 #[test]
@@ -403,11 +422,66 @@ fn huge_lengths_are_errors() {
             // Plausible but wrong: the rest no longer lines up.
             assert!(err != LcmError::Trailing { extra: 0 });
         } else {
-            assert!(matches!(err, LcmError::Length { offset, .. } if offset == at), "{err:?}");
+            assert!(
+                matches!(err, LcmError::Length { offset, .. } if offset == at),
+                "{err:?}"
+            );
         }
     }
     // A string length of 2^31 - 1 in robot_state.
     let mut b = sample_state().encode().unwrap();
     b[24..28].copy_from_slice(&i32::MAX.to_be_bytes());
-    assert!(matches!(RobotState::decode(&b), Err(LcmError::Length { .. })));
+    assert!(matches!(
+        RobotState::decode(&b),
+        Err(LcmError::Length { .. })
+    ));
+}
+
+/// Base hashes and encodings produced by the Python classes that `lcm-gen -p` (lcm 1.5.3)
+/// generates from our `.lcm` files, for the sample messages above.
+mod lcm_gen_known_answers {
+    use super::*;
+
+    fn hex(s: &str) -> Vec<u8> {
+        (0..s.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn base_hashes_match_lcm_gen() {
+        let rot = |b: u64| b.rotate_left(1);
+        assert_eq!(RobotState::FINGERPRINT, rot(0xea87_4d72_6c24_3e76));
+        assert_eq!(WalkCommand::FINGERPRINT, rot(0x744f_6bbc_c7c6_ab55));
+        assert_eq!(StepTelemetry::FINGERPRINT, rot(0xccae_2a8f_14ab_334f));
+        assert_eq!(EpisodeSummary::FINGERPRINT, rot(0x8d5e_4eb1_9626_fd82));
+    }
+
+    #[test]
+    fn encodings_match_python_lcm() {
+        let walk = "e89ed7798f8d56aa00060a241821a8e0000000000000002b405e000000000000c041c000000000\
+                    00401d00000000000000000190";
+        let step = "995c551e2956669f00000000000000050000000000000007000000000000006300000\
+                    00a44524c2d4e65415368000000000440890000000000003ff0000000000000c000000000000000\
+                    409770000000000000000003405e0000000000000000000000000000c03e000000000000000000\
+                    03bff8000000000000bff8000000000000bff80000000000003fd00000000000003fe000000000\
+                    0000";
+        let state = "d50e9ae4d8487ced00060a2418202240000000000000002a000000056e616f31004089640000\
+                     000000c02880000000000040408000000000004097700000000000014024000000000000c034\
+                     0000000000004046800000000000";
+        let episode = "1abc9d632c4dfb0500000000000000090000000a6b69636b2d32303234000000000944524c\
+                       2d436f5368000000000300000000000007cf00000138c07a14000000000000000005676f61\
+                       6c000140290000000000004008000000000000404b6000000000003f847ae147ae147b3f94\
+                       7ae147ae147b";
+        assert_eq!(sample_command().encode().unwrap(), hex(walk));
+        assert_eq!(sample_step().encode().unwrap(), hex(step));
+        assert_eq!(sample_state().encode().unwrap(), hex(state));
+        assert_eq!(sample_episode().encode().unwrap(), hex(episode));
+        assert_eq!(WalkCommand::decode(&hex(walk)).unwrap(), sample_command());
+        assert_eq!(
+            EpisodeSummary::decode(&hex(episode)).unwrap(),
+            sample_episode()
+        );
+    }
 }

@@ -72,10 +72,14 @@ impl DribblingParams {
         check_range("dribbling.vx_fraction", self.vx_fraction, 0.0, 2.0)?;
         let (ball, target) = (Point2::from(self.ball_start), Point2::from(self.target));
         if !field.contains(&ball) || !field.contains(&target) || target.x <= ball.x {
-            return Err(ConfigError::Geometry("dribbling ball and target must be on the field, target ahead in x"));
+            return Err(ConfigError::Geometry(
+                "dribbling ball and target must be on the field, target ahead in x",
+            ));
         }
         if ball.x - self.start_rho < -field.length / 2.0 {
-            return Err(ConfigError::Geometry("dribbling robot start lies off the field"));
+            return Err(ConfigError::Geometry(
+                "dribbling robot start lies off the field",
+            ));
         }
         Ok(())
     }
@@ -91,7 +95,8 @@ impl DribblingParams {
     /// forward at maximum speed"), so we follow the text.
     pub fn rewards(&self, o: &Observation, vx: f64) -> [f64; 3] {
         let pm = |b: bool| if b { 1.0 } else { -1.0 };
-        let controlled = o.rho < self.rho_th && o.gamma.abs() < self.gamma_th && o.phi.abs() < self.phi_th;
+        let controlled =
+            o.rho < self.rho_th && o.gamma.abs() < self.gamma_th && o.phi.abs() < self.phi_th;
         let rx = pm(controlled && vx > self.vx_fraction * self.soccer.action_max[0]);
         let aligned = pm(o.gamma.abs() < self.gamma_th / 3.0 && o.phi.abs() < self.phi_th / 3.0);
         [rx, aligned, aligned]
@@ -110,14 +115,30 @@ impl Dribbling {
         let (ball, target) = (Point2::from(p.ball_start), Point2::from(p.target));
         let phi = uniform(rng, -p.start_phi, p.start_phi);
         let gamma = uniform(rng, -p.start_gamma, p.start_gamma);
-        Self { world: SoccerWorld::new(pose_for(&ball, &target, p.start_rho, gamma, phi), ball, target) }
+        Self {
+            world: SoccerWorld::new(
+                pose_for(&ball, &target, p.start_rho, gamma, phi),
+                ball,
+                target,
+            ),
+        }
     }
 
-    pub fn step<R: Rng>(&mut self, action: [f64; 3], p: &DribblingParams, m: Models<'_>, field: &FieldParams, rng: &mut R) -> TaskStep {
+    pub fn step<R: Rng>(
+        &mut self,
+        action: [f64; 3],
+        p: &DribblingParams,
+        m: Models<'_>,
+        field: &FieldParams,
+        rng: &mut R,
+    ) -> TaskStep {
         let w = &mut self.world;
         w.advance(action, m, Contact::Dribble, rng);
         let exact = w.exact();
-        let mut s = TaskStep::new(w.perceive(m, rng).to_array(), p.rewards(&exact, w.walk.command[0]));
+        let mut s = TaskStep::new(
+            w.perceive(m, rng).to_array(),
+            p.rewards(&exact, w.walk.command[0]),
+        );
         s.forward_speed = w.walk.velocity[0];
         s.fault = p.fault(&exact);
         s.end = if w.ball.pos.x >= w.target.x {

@@ -101,7 +101,12 @@ impl KickingParams {
         self.soccer.validate()?;
         check_range("kicking.ball_to_goal", self.ball_to_goal, 0.0, field.length)?;
         check_range("kicking.start_rho", self.start_rho[0], 0.0, 1e5)?;
-        check_range("kicking.start_rho", self.start_rho[1], self.start_rho[0], 1e5)?;
+        check_range(
+            "kicking.start_rho",
+            self.start_rho[1],
+            self.start_rho[0],
+            1e5,
+        )?;
         check_range("kicking.start_phi", self.start_phi, 0.0, 180.0)?;
         check_range("kicking.start_gamma", self.start_gamma, 0.0, 180.0)?;
         check_range("kicking.end_gamma", self.end_gamma, 0.0, 180.0)?;
@@ -122,7 +127,9 @@ impl KickingParams {
         let ball_x = field.length / 2.0 - self.ball_to_goal;
         let reach = self.start_rho[1];
         if ball_x - reach < -field.length / 2.0 || reach > field.width / 2.0 {
-            return Err(ConfigError::Geometry("kicking robot start may lie off the field"));
+            return Err(ConfigError::Geometry(
+                "kicking robot start may lie off the field",
+            ));
         }
         Ok(())
     }
@@ -130,7 +137,11 @@ impl KickingParams {
     /// The per-step reward of Eq. 2 (or of the shaping variant) for a true observation.
     pub fn step_reward(&self, o: &Observation) -> f64 {
         match self.reward {
-            KickReward::Eq2 => -(o.rho / self.rho_max + o.phi.abs() / self.phi_max + o.gamma.abs() / self.gamma_max),
+            KickReward::Eq2 => {
+                -(o.rho / self.rho_max
+                    + o.phi.abs() / self.phi_max
+                    + o.gamma.abs() / self.gamma_max)
+            }
             KickReward::Shaping => {
                 let [sr, sg, sp] = self.shaping_scale;
                 -(o.rho / sr + o.gamma.abs() / sg + o.phi.abs() / sp)
@@ -144,8 +155,12 @@ impl KickingParams {
     /// (mm) of the ball's final point.
     pub fn push_reward(&self, goal: bool, psi_error: f64, alpha_error: f64, goal_y: f64) -> f64 {
         match self.reward {
-            KickReward::Eq2 => self.k * (-psi_error / self.psi0).exp() * (-alpha_error / self.alpha0).exp(),
-            KickReward::Shaping if goal => self.goal_bonus * (-goal_y.abs() / self.goal_bonus_scale).exp(),
+            KickReward::Eq2 => {
+                self.k * (-psi_error / self.psi0).exp() * (-alpha_error / self.alpha0).exp()
+            }
+            KickReward::Shaping if goal => {
+                self.goal_bonus * (-goal_y.abs() / self.goal_bonus_scale).exp()
+            }
             KickReward::Shaping => self.miss_bonus * (-psi_error / self.psi0).exp(),
         }
     }
@@ -168,18 +183,35 @@ impl Kicking {
         let rho = uniform(rng, r0 * r0, r1 * r1).sqrt();
         let phi = uniform(rng, -p.start_phi, p.start_phi);
         let gamma = uniform(rng, -p.start_gamma, p.start_gamma);
-        Self { world: SoccerWorld::new(pose_for(&ball, &target, rho, gamma, phi), ball, target) }
+        Self {
+            world: SoccerWorld::new(pose_for(&ball, &target, rho, gamma, phi), ball, target),
+        }
     }
 
-    pub fn step<R: Rng>(&mut self, action: [f64; 3], p: &KickingParams, m: Models<'_>, field: &FieldParams, rng: &mut R) -> TaskStep {
+    pub fn step<R: Rng>(
+        &mut self,
+        action: [f64; 3],
+        p: &KickingParams,
+        m: Models<'_>,
+        field: &FieldParams,
+        rng: &mut R,
+    ) -> TaskStep {
         let w = &mut self.world;
         if let Some(pushed) = w.advance(action, m, Contact::Kick, rng) {
             // Roll the ball out inside this step (closed form) and score it.
             let start = w.ball.pos;
-            let path = field.ball_path(&start, &crate::field::unit_deg(pushed.heading), w.ball.stopping_distance(p.soccer.ball_decel));
+            let path = field.ball_path(
+                &start,
+                &crate::field::unit_deg(pushed.heading),
+                w.ball.stopping_distance(p.soccer.ball_decel),
+            );
             w.ball.pos = path.end;
             w.ball.vel *= 0.0;
-            let psi_error = if path.goal { 0.0 } else { (path.end - w.target).norm() };
+            let psi_error = if path.goal {
+                0.0
+            } else {
+                (path.end - w.target).norm()
+            };
             let alpha_error = wrap_deg(pushed.heading - heading_deg(&(w.target - start))).abs();
             let r = p.push_reward(path.goal, psi_error, alpha_error, path.end.y);
             let end = if path.goal {

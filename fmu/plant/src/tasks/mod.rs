@@ -28,6 +28,12 @@ pub(crate) struct TaskStep {
 
 impl TaskStep {
     pub fn new(obs: [f64; 4], rewards: [f64; 3]) -> Self {
-        Self { obs, rewards, end: None, forward_speed: 0.0, fault: false }
+        Self {
+            obs,
+            rewards,
+            end: None,
+            forward_speed: 0.0,
+            fault: false,
+        }
     }
 }

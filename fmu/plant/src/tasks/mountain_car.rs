@@ -49,10 +49,25 @@ impl MountainCarParams {
         check_range("mountain_car.gravity", self.gravity, 0.0, 1.0)?;
         check_range("mountain_car.damping", self.damping, 0.0, 1.0)?;
         check_range("mountain_car.x_range", self.x_range[0], -1e3, 1e3)?;
-        check_range("mountain_car.x_range", self.x_range[1], self.x_range[0], 1e3)?;
+        check_range(
+            "mountain_car.x_range",
+            self.x_range[1],
+            self.x_range[0],
+            1e3,
+        )?;
         check_range("mountain_car.v_max", self.v_max, 0.0, 1e3)?;
-        check_range("mountain_car.goal", self.goal, self.x_range[0], self.x_range[1])?;
-        check_range("mountain_car.start", self.start, self.x_range[0], self.x_range[1])?;
+        check_range(
+            "mountain_car.goal",
+            self.goal,
+            self.x_range[0],
+            self.x_range[1],
+        )?;
+        check_range(
+            "mountain_car.start",
+            self.start,
+            self.x_range[0],
+            self.x_range[1],
+        )?;
         check_range("mountain_car.max_steps", self.max_steps as f64, 1.0, 1e12)?;
         Ok(())
     }
@@ -69,7 +84,12 @@ pub(crate) struct MountainCar {
 
 impl MountainCar {
     pub fn reset(p: &MountainCarParams) -> Self {
-        Self { pos: [p.start; 2], vel: [0.0; 2], reached: [false; 2], steps: 0 }
+        Self {
+            pos: [p.start; 2],
+            vel: [0.0; 2],
+            reached: [false; 2],
+            steps: 0,
+        }
     }
 
     pub fn obs(&self) -> [f64; 4] {
@@ -87,7 +107,8 @@ impl MountainCar {
             }
             let f = action[i].clamp(-1.0, 1.0);
             let (x, v) = (self.pos[i], self.vel[i]);
-            let mut v = (p.damping * (v + p.force * f - p.gravity * (3.0 * x).cos())).clamp(-p.v_max, p.v_max);
+            let mut v = (p.damping * (v + p.force * f - p.gravity * (3.0 * x).cos()))
+                .clamp(-p.v_max, p.v_max);
             let mut x = x + v;
             if x <= p.x_range[0] || x >= p.x_range[1] {
                 x = x.clamp(p.x_range[0], p.x_range[1]);

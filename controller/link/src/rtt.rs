@@ -1,0 +1,172 @@
+//! Round-trip time through the bridge on loopback, for `naodrl bench`.
+//!
+//! A robot-side session publishes a state, the [`Bridge`] (in its own session) answers with
+//! a walk command, and the robot side times the answer. Messages go one at a time; the first
+//! [`WARMUP`] are not counted.
+
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::Wait;
+
+use crate::bridge::{now_us, Bridge, BridgeConfig, BridgeParams, WalkLimits};
+use crate::{keys, LcmMessage, LinkError, LinkSession, RobotState, SessionConfig, WalkCommand};
+
+/// Round trips run before measuring.
+pub const WARMUP: usize = 20;
+
+/// How long to wait for one answer, ms.
+pub const REPLY_TIMEOUT_MS: u64 = 1000;
+
+/// Round-trip statistics, us.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RttStats {
+    /// Round trips measured.
+    pub n: usize,
+    /// Median, us.
+    pub p50_us: f64,
+    /// 99th percentile, us.
+    pub p99_us: f64,
+    /// Mean, us.
+    pub mean_us: f64,
+    /// Largest, us.
+    pub max_us: f64,
+}
+
+impl RttStats {
+    /// Statistics of a sample (nearest-rank percentiles); all zero when empty.
+    pub fn from_samples(mut us: Vec<f64>) -> Self {
+        if us.is_empty() {
+            return Self::default();
+        }
+        us.sort_by(f64::total_cmp);
+        let n = us.len();
+        let rank = |p: f64| us[((p * n as f64).ceil() as usize).clamp(1, n) - 1];
+        Self {
+            n,
+            p50_us: rank(0.50),
+            p99_us: rank(0.99),
+            mean_us: us.iter().sum::<f64>() / n as f64,
+            max_us: us[n - 1],
+        }
+    }
+}
+
+/// Measures `n` state -> bridge -> command round trips on the loopback `endpoint`
+/// (e.g. `tcp/127.0.0.1:7447`).
+pub fn measure_bridge_rtt(n: usize, endpoint: &str) -> Result<RttStats, LinkError> {
+    let cfg = SessionConfig {
+        endpoint: endpoint.to_owned(),
+        ..SessionConfig::default()
+    };
+    let robot_side = LinkSession::open(&cfg)?;
+    let bridge_side = LinkSession::open(&cfg)?;
+    let robot = format!("rtt{}", std::process::id());
+    let params = BridgeParams {
+        // The policy echoes rho as vx, so the limits must let it through.
+        limits: WalkLimits {
+            vx: [0.0, f64::MAX],
+            ..WalkLimits::KICKING
+        },
+        // The bench runs for a while before the first state: no watchdog noise.
+        watchdog_s: 3600.0,
+        ..BridgeParams::default()
+    };
+    let config = BridgeConfig {
+        robot: robot.clone(),
+        params,
+        ros2_twist: None,
+    };
+    let bridge = Bridge::start(&bridge_side, &config, |s: &RobotState| [s.rho, 0.0, 0.0])?;
+    let (tx, rx) = mpsc::channel::<WalkCommand>();
+    let s = robot_side.session();
+    let _sub = s
+        .declare_subscriber(keys::walk_command(&robot)?)
+        .callback(move |sample| {
+            if let Ok(cmd) = WalkCommand::decode(&sample.payload().to_bytes()) {
+                // The receiver lives until the end of the measurement.
+                let _ = tx.send(cmd);
+            }
+        })
+        .wait()
+        .map_err(LinkError::zenoh("declare rtt subscriber"))?;
+    let publisher = s
+        .declare_publisher(keys::state(&robot)?)
+        .congestion_control(CongestionControl::Block)
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(LinkError::zenoh("declare rtt publisher"))?;
+    let timeout = Duration::from_millis(REPLY_TIMEOUT_MS);
+    let mut samples = Vec::with_capacity(n);
+    let mut state = RobotState {
+        robot_id: robot,
+        psi: 1000.0,
+        ..RobotState::default()
+    };
+    let total = n + WARMUP;
+    // Declarations propagate asynchronously: retry the first message until it is answered.
+    let mut i = 0;
+    let mut first_tries = 0;
+    while i < total {
+        state.seq += 1;
+        state.rho = (i % 10_000) as f64 + 1.0;
+        state.utime = now_us();
+        let bytes = state.encode()?;
+        let t0 = Instant::now();
+        publisher
+            .put(bytes)
+            .wait()
+            .map_err(LinkError::zenoh("put rtt state"))?;
+        let answered = loop {
+            match rx.recv_timeout(timeout.saturating_sub(t0.elapsed())) {
+                Ok(cmd) if cmd.vx == state.rho => break true,
+                Ok(_) => continue,
+                Err(_) => break false,
+            }
+        };
+        if answered {
+            if i >= WARMUP {
+                samples.push(t0.elapsed().as_secs_f64() * 1e6);
+            }
+            i += 1;
+        } else if i == 0 && first_tries < 5 {
+            first_tries += 1;
+        } else {
+            return Err(LinkError::NoReply {
+                timeout_ms: REPLY_TIMEOUT_MS,
+                got: samples.len(),
+                wanted: n,
+            });
+        }
+    }
+    bridge.stop();
+    // Closing is best effort once the numbers are in.
+    let _ = bridge_side.close();
+    let _ = robot_side.close();
+    Ok(RttStats::from_samples(samples))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let s = RttStats::from_samples((1..=100).rev().map(f64::from).collect());
+        assert_eq!(
+            (s.n, s.p50_us, s.p99_us, s.max_us, s.mean_us),
+            (100, 50.0, 99.0, 100.0, 50.5)
+        );
+        assert_eq!(RttStats::from_samples(vec![]), RttStats::default());
+    }
+
+    #[test]
+    fn measures_on_a_private_port() {
+        let s = measure_bridge_rtt(200, "tcp/127.0.0.1:27461").unwrap();
+        assert_eq!(s.n, 200);
+        assert!(s.p50_us > 0.0 && s.p50_us <= s.p99_us && s.p99_us <= s.max_us);
+        eprintln!("bridge rtt: {s:?}");
+    }
+}

@@ -1,0 +1,272 @@
+//! In-process zenoh tests, each on its own loopback port so that tests run in parallel.
+
+use std::sync::mpsc;
+use std::time::Duration;
+
+use zenoh::sample::SampleKind;
+use zenoh::Wait;
+
+use crate::bridge::{now_us, Bridge, BridgeConfig, BridgeParams};
+use crate::eventlog::read_events;
+use crate::recorder::Recorder;
+use crate::telemetry::TelemetryPublisher;
+use crate::twist::decode_twist_cdr;
+use crate::*;
+
+const WAIT: Duration = Duration::from_secs(3);
+
+fn subscribe(
+    s: &LinkSession,
+    key: &str,
+) -> (
+    zenoh::pubsub::Subscriber<()>,
+    mpsc::Receiver<(String, Vec<u8>)>,
+) {
+    let (tx, rx) = mpsc::channel();
+    let sub = s
+        .session()
+        .declare_subscriber(key.to_owned())
+        .callback(move |sample| {
+            let _ = tx.send((
+                sample.key_expr().to_string(),
+                sample.payload().to_bytes().to_vec(),
+            ));
+        })
+        .wait()
+        .unwrap();
+    (sub, rx)
+}
+
+fn settle() {
+    std::thread::sleep(Duration::from_millis(300));
+}
+
+#[test]
+fn first_listens_others_connect_and_all_hear_each_other() {
+    let cfg = SessionConfig::loopback(27447);
+    let a = LinkSession::open(&cfg).unwrap();
+    let b = LinkSession::open(&cfg).unwrap();
+    let c = LinkSession::open(&cfg).unwrap();
+    assert_eq!(a.role(), SessionRole::Listening);
+    assert_eq!(b.role(), SessionRole::Connected);
+    assert_eq!(c.role(), SessionRole::Connected);
+    let (_sa, ra) = subscribe(&a, keys::ALL);
+    let (_sc, rc) = subscribe(&c, keys::ALL);
+    settle();
+    b.session().put("naodrl/x/state", vec![7u8]).wait().unwrap();
+    assert_eq!(
+        ra.recv_timeout(WAIT).unwrap(),
+        ("naodrl/x/state".into(), vec![7])
+    );
+    assert_eq!(
+        rc.recv_timeout(WAIT).unwrap(),
+        ("naodrl/x/state".into(), vec![7])
+    );
+}
+
+#[test]
+fn bridge_answers_states_and_announces_itself() {
+    let cfg = SessionConfig::loopback(27451);
+    let robot_side = LinkSession::open(&cfg).unwrap();
+    let bridge_side = LinkSession::open(&cfg).unwrap();
+
+    let (tx, alive) = mpsc::channel();
+    let _live = robot_side
+        .session()
+        .liveliness()
+        .declare_subscriber(keys::alive_bridge("nao").unwrap())
+        .callback(move |s| {
+            let _ = tx.send(s.kind());
+        })
+        .wait()
+        .unwrap();
+    let (_cmd_sub, cmds) = subscribe(&robot_side, &keys::walk_command("nao").unwrap());
+    let (_tw_sub, twists) = subscribe(&robot_side, "cmd_vel");
+    settle();
+
+    let config = BridgeConfig {
+        ros2_twist: Some("cmd_vel".into()),
+        ..BridgeConfig::new("nao")
+    };
+    let bridge = Bridge::start(&bridge_side, &config, |s: &RobotState| {
+        [100.0, 0.0, s.gamma]
+    })
+    .unwrap();
+    assert_eq!(alive.recv_timeout(WAIT).unwrap(), SampleKind::Put);
+    settle();
+
+    let state = RobotState {
+        utime: now_us(),
+        seq: 1,
+        robot_id: "nao".into(),
+        rho: 500.0,
+        gamma: 20.0,
+        psi: 1000.0,
+        ..RobotState::default()
+    };
+    let key = keys::state("nao").unwrap();
+    robot_side
+        .session()
+        .put(&key, state.encode().unwrap())
+        .wait()
+        .unwrap();
+    let (k, bytes) = cmds.recv_timeout(WAIT).unwrap();
+    assert_eq!(k, "naodrl/nao/cmd/walk");
+    let cmd = WalkCommand::decode(&bytes).unwrap();
+    assert_eq!(cmd.velocity(), [100.0, 0.0, 20.0]);
+    let (_, tw) = twists.recv_timeout(WAIT).unwrap();
+    let v = decode_twist_cdr(&tw).unwrap();
+    assert_eq!(v[0], 0.1);
+    assert!((v[5] - 20f64.to_radians()).abs() < 1e-15);
+
+    // A duplicate and a malformed payload get no answer, and are counted.
+    robot_side
+        .session()
+        .put(&key, state.encode().unwrap())
+        .wait()
+        .unwrap();
+    robot_side
+        .session()
+        .put(&key, vec![1u8, 2, 3])
+        .wait()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(cmds.try_recv().is_err());
+    let s = bridge.stats();
+    assert_eq!((s.accepted, s.duplicates, s.malformed), (1, 1, 1));
+
+    bridge.stop();
+    assert_eq!(alive.recv_timeout(WAIT).unwrap(), SampleKind::Delete);
+}
+
+#[test]
+fn bridge_watchdog_commands_zero_over_zenoh() {
+    let cfg = SessionConfig::loopback(27452);
+    let robot_side = LinkSession::open(&cfg).unwrap();
+    let bridge_side = LinkSession::open(&cfg).unwrap();
+    let (_cmd_sub, cmds) = subscribe(&robot_side, &keys::walk_command("w").unwrap());
+    settle();
+    let config = BridgeConfig {
+        params: BridgeParams {
+            period_s: 0.05,
+            watchdog_s: 0.3,
+            ..BridgeParams::default()
+        },
+        ..BridgeConfig::new("w")
+    };
+    let bridge = Bridge::start(&bridge_side, &config, |_: &RobotState| [80.0, 0.0, 0.0]).unwrap();
+    settle();
+    let state = RobotState {
+        utime: now_us(),
+        seq: 1,
+        robot_id: "w".into(),
+        ..RobotState::default()
+    };
+    let t0 = std::time::Instant::now();
+    robot_side
+        .session()
+        .put(keys::state("w").unwrap(), state.encode().unwrap())
+        .wait()
+        .unwrap();
+    let first = WalkCommand::decode(&cmds.recv_timeout(WAIT).unwrap().1).unwrap();
+    assert_eq!(first.vx, 80.0);
+    let zero = WalkCommand::decode(&cmds.recv_timeout(WAIT).unwrap().1).unwrap();
+    let waited = t0.elapsed().as_secs_f64();
+    assert_eq!(zero.velocity(), [0.0; 3]);
+    // Fires 0.3 s after the state, detected within one tick (period / 4).
+    assert!((0.3..0.3 + 0.2).contains(&waited), "{waited}");
+    assert_eq!(bridge.stats().watchdog_trips, 1);
+}
+
+#[test]
+fn recorder_writes_an_lcm_log_of_the_telemetry() {
+    let cfg = SessionConfig::loopback(27453);
+    let hub = LinkSession::open(&cfg).unwrap();
+    let learner = LinkSession::open(&cfg).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.lcmlog");
+    let rec = Recorder::start(&hub, &path, keys::ALL).unwrap();
+    settle();
+    let mut tp = TelemetryPublisher::new(&learner, "r1", 3).unwrap();
+    let mut step = StepTelemetry {
+        scheme: "DRL-Ind".into(),
+        state: vec![1.0, 2.0, 3.0, 4.0],
+        action: vec![120.0, 0.0, 0.0],
+        reward: vec![-1.0; 3],
+        ..StepTelemetry::default()
+    };
+    let mut published = Vec::new();
+    for k in 0..9 {
+        step.step = k;
+        published.push(tp.step(&step).unwrap());
+    }
+    assert_eq!(
+        published,
+        [true, false, false, true, false, false, true, false, false]
+    );
+    assert_eq!(tp.counts(), (9, 3));
+    let summary = EpisodeSummary {
+        run: "r1".into(),
+        scheme: "DRL-Ind".into(),
+        steps: 9,
+        end_cause: "goal".into(),
+        goal: true,
+        ..EpisodeSummary::default()
+    };
+    tp.episode(&summary).unwrap();
+    let deadline = std::time::Instant::now() + WAIT;
+    while rec.events() < 4 && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(rec.finish().unwrap(), 4);
+    let events = read_events(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(events.len(), 4);
+    // Steps go at a lower priority than episodes, so the episode may overtake them.
+    let (step_events, episode_events): (Vec<_>, Vec<_>) = events
+        .iter()
+        .partition(|e| e.channel == "naodrl/r1/telemetry");
+    let steps: Vec<i64> = step_events
+        .iter()
+        .map(|e| StepTelemetry::decode(&e.data).unwrap().step)
+        .collect();
+    assert_eq!(steps, [0, 3, 6]);
+    assert_eq!(episode_events.len(), 1);
+    assert_eq!(episode_events[0].channel, "naodrl/r1/episode");
+    assert_eq!(
+        EpisodeSummary::decode(&episode_events[0].data).unwrap(),
+        summary
+    );
+    assert_eq!(
+        events.iter().map(|e| e.number).collect::<Vec<_>>(),
+        [0, 1, 2, 3]
+    );
+    assert!(events
+        .windows(2)
+        .all(|w| w[0].timestamp_us <= w[1].timestamp_us));
+}
+
+#[test]
+fn a_config_file_replaces_the_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("zenoh.json5");
+    std::fs::write(
+        &path,
+        r#"{ mode: "peer", listen: { endpoints: ["tcp/127.0.0.1:27455"] },
+             scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }"#,
+    )
+    .unwrap();
+    let cfg = SessionConfig {
+        config_file: Some(path.clone()),
+        ..SessionConfig::default()
+    };
+    let s = LinkSession::open(&cfg).unwrap();
+    assert_eq!(s.role(), SessionRole::FromFile);
+    // The loopback default on that port now finds it taken and connects.
+    let other = LinkSession::open(&SessionConfig::loopback(27455)).unwrap();
+    assert_eq!(other.role(), SessionRole::Connected);
+    std::fs::write(&path, "{ mode: ").unwrap();
+    assert!(matches!(
+        LinkSession::open(&cfg),
+        Err(LinkError::Config { path: Some(_), .. })
+    ));
+}

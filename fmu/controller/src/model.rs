@@ -1,0 +1,291 @@
+//! The [`fmi2::Model`] implementation: the variable table, parameters in, one controller step
+//! per communication step.
+
+use std::path::PathBuf;
+
+use drl::Controller;
+use fmi2::{
+    DefaultExperiment, Environment, Model, ModelInfo, StepError, Values, Variable, Variability,
+};
+
+use crate::params::{parse_scheme, Params, Task};
+use crate::vr::*;
+
+/// The `DrlController` FMU model.
+pub struct ControllerModel {
+    controller: Controller,
+    policy_out: Option<PathBuf>,
+}
+
+fn real_in(name: &str, vr: fmi2::RealRef, unit: &str, description: &str) -> Variable {
+    Variable::real(name, vr.0)
+        .input()
+        .unit(unit)
+        .description(description)
+}
+
+fn real_out(name: &str, vr: fmi2::RealRef, unit: &str, description: &str) -> Variable {
+    Variable::real(name, vr.0)
+        .output()
+        .variability(Variability::Discrete)
+        .unit(unit)
+        .description(description)
+}
+
+fn real_param(name: &str, vr: fmi2::RealRef, start: f64, description: &str) -> Variable {
+    Variable::real(name, vr.0)
+        .parameter()
+        .start(start)
+        .description(description)
+}
+
+const GAIN_NAMES: [&str; 9] = [
+    "k_vx_rho",
+    "k_vx_gamma",
+    "k_vx_phi",
+    "k_vy_rho",
+    "k_vy_gamma",
+    "k_vy_phi",
+    "k_vtheta_rho",
+    "k_vtheta_gamma",
+    "k_vtheta_phi",
+];
+/// The kicking low-quality source: vy = -0.1 phi, vtheta = gamma.
+const GAIN_STARTS: [f64; 9] = [0.0, 0.0, 0.0, 0.0, 0.0, -0.1, 0.0, 1.0, 0.0];
+const OFFSET_NAMES: [&str; 3] = ["offset_vx", "offset_vy", "offset_vtheta"];
+const OFFSET_STARTS: [f64; 3] = [120.0, 0.0, 0.0];
+
+fn read_params(v: &Values) -> Result<Params, String> {
+    let path = |s: &str| (!s.is_empty()).then(|| PathBuf::from(s));
+    let seed = v.integer(SEED);
+    let max_episodes = v.integer(MAX_EPISODES);
+    if max_episodes < 1 {
+        return Err(format!("max_episodes must be at least 1, not {max_episodes}"));
+    }
+    Ok(Params {
+        task: Task::parse(v.string(TASK))?,
+        scheme: parse_scheme(v.string(SCHEME))?,
+        source: v.string(SOURCE).to_owned(),
+        alpha: v.real(ALPHA),
+        lambda: v.real(LAMBDA),
+        gamma: v.real(DISCOUNT),
+        epsilon0: v.real(EPSILON0),
+        dec: v.real(DEC),
+        beta0: v.real(BETA0),
+        rho: v.real(NEASH_RHO),
+        max_episodes: max_episodes as u64,
+        paper_q0: v.boolean(PAPER_Q0),
+        q0: v.real(Q0),
+        synchronized: v.boolean(SYNCHRONIZED),
+        gains: [0, 1, 2].map(|i| [0, 1, 2].map(|j| v.real(GAINS[3 * i + j]))),
+        offsets: OFFSETS.map(|h| v.real(h)),
+        config: v.string(CONFIG).to_owned(),
+        seed: seed as u32 as u64,
+        learning: v.boolean(LEARNING),
+        policy_in: path(v.string(POLICY_IN)),
+        policy_out: path(v.string(POLICY_OUT)),
+    })
+}
+
+impl ControllerModel {
+    /// The model the parameters in `v` describe; `with_policy` loads `policy_in` (a restored
+    /// FMU state brings its own weights).
+    fn build(v: &Values, with_policy: bool) -> Result<Self, String> {
+        let params = read_params(v)?;
+        let config = params.controller_config()?;
+        let mut controller =
+            Controller::new(config, params.seed).map_err(|e| format!("configuration: {e}"))?;
+        if let (true, Some(path)) = (with_policy, &params.policy_in) {
+            controller
+                .load_policy_file(path)
+                .map_err(|e| format!("policy_in {}: {e}", path.display()))?;
+        }
+        controller.set_learning(params.learning);
+        Ok(ControllerModel {
+            controller,
+            policy_out: params.policy_out,
+        })
+    }
+
+    fn write_outputs(&self, v: &mut Values, action: [f64; 3]) {
+        v.set_real(VX, action[0]);
+        v.set_real(VY, action[1]);
+        v.set_real(VTHETA, action[2]);
+        v.set_real(EPSILON, self.controller.epsilon());
+        v.set_real(BETA, self.controller.beta());
+        v.set_integer(EPISODE, self.controller.episode().min(i32::MAX as u64) as i32);
+        v.set_integer(UPDATES, self.controller.updates().min(i32::MAX as u64) as i32);
+        v.set_integer(
+            REJECTED,
+            self.controller.rejected_steps().min(i32::MAX as u64) as i32,
+        );
+    }
+}
+
+impl Model for ControllerModel {
+    fn info() -> ModelInfo {
+        ModelInfo {
+            name: "DrlController".into(),
+            identifier: "DrlController".into(),
+            guid: "{5b0d3c52-8f1e-4c7a-9a41-6d2e0b7f3a11}".into(),
+            description: "Decentralized SARSA(lambda) walk controller for a NAO (DRL-Ind, \
+                          DRL+CoSh, DRL+NeASh, CRL), after Leottau et al. 2019"
+                .into(),
+            author: "naodrl".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            generation_tool: "naodrl".into(),
+            default_experiment: Some(DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 60.0,
+                step_size: 0.2,
+            }),
+        }
+    }
+
+    fn variables() -> Vec<Variable> {
+        let mut vars = vec![
+            real_in("rho", RHO, "mm", "robot-ball distance (mountain car: x)"),
+            real_in("gamma", GAMMA, "deg", "ball bearing in the robot frame (mountain car: xdot)"),
+            real_in("phi", PHI, "deg", "robot-ball-target angle, 0 when aligned (mountain car: y)"),
+            real_in("psi", PSI, "mm", "ball-target distance (mountain car: ydot)"),
+            real_in("reward_x", REWARD_X, "1", "reward of the vx agent"),
+            real_in("reward_y", REWARD_Y, "1", "reward of the vy agent"),
+            real_in("reward_theta", REWARD_THETA, "1", "reward of the vtheta agent"),
+            Variable::boolean("done", DONE.0)
+                .input()
+                .description("the plant's episode ended: terminal update, then a new episode"),
+            real_out("vx", VX, "mm/s", "forward speed command (mountain car: fx)"),
+            real_out("vy", VY, "mm/s", "sideways speed command (mountain car: fy)"),
+            real_out("vtheta", VTHETA, "deg/s", "turn rate command"),
+            real_out("epsilon", EPSILON, "1", "exploration probability of this episode"),
+            real_out("beta", BETA, "1", "transfer probability of this episode"),
+            Variable::integer("episode", EPISODE.0)
+                .output()
+                .description("completed episodes"),
+            Variable::integer("updates", UPDATES.0)
+                .output()
+                .description("SARSA(lambda) updates made"),
+            Variable::integer("rejected", REJECTED.0)
+                .output()
+                .description("steps rejected for non-finite inputs (zero command, no update)"),
+            Variable::string("task", TASK.0)
+                .parameter()
+                .start("kicking")
+                .description("task preset: kicking, dribbling, mountain-car-3d"),
+            Variable::string("scheme", SCHEME.0)
+                .parameter()
+                .start("Ind")
+                .description("Ind, CoSh, NeASh, CRL or Src (the source alone)"),
+            Variable::string("source", SOURCE.0)
+                .parameter()
+                .start("kicking-hq")
+                .description("source of knowledge: kicking-hq, kicking-lq, dribbling, linear (the k_* gains), none"),
+            real_param("alpha", ALPHA, 0.2, "learning rate").min(0.0).max(1.0),
+            real_param("lambda", LAMBDA, 0.9, "eligibility trace decay").min(0.0).max(1.0),
+            real_param("discount", DISCOUNT, 0.99, "discount factor (the paper's gamma)")
+                .min(0.0)
+                .max(1.0),
+            real_param("epsilon0", EPSILON0, 1.0, "initial exploration probability")
+                .min(0.0)
+                .max(1.0),
+            real_param("dec", DEC, 30.0, "decay factor: epsilon = epsilon0 exp(-dec episode / max_episodes)")
+                .min(0.0),
+            real_param("beta0", BETA0, 1.0, "initial transfer probability (CoSh, NeASh)")
+                .min(0.0)
+                .max(1.0),
+            real_param("neash_rho", NEASH_RHO, 25.0, "NeASh scale factor: sigma up to range / rho")
+                .min(0.0),
+            real_param("q0", Q0, 0.0, "initial Q when paper_q0 is false"),
+            Variable::integer("max_episodes", MAX_EPISODES.0)
+                .parameter()
+                .start(2000)
+                .min(1.0)
+                .description("maxEpisodes of the decay"),
+            Variable::integer("seed", SEED.0)
+                .parameter()
+                .start(1)
+                .description("seed of the controller's random generator"),
+            Variable::boolean("learning", LEARNING.0)
+                .parameter()
+                .start(true)
+                .description("learn (else act greedily on a frozen policy)"),
+            Variable::boolean("paper_q0", PAPER_Q0.0)
+                .parameter()
+                .start(true)
+                .description("initial Q of the authors: 0 Ind, 3 NeASh, -3/gamma CoSh"),
+            Variable::boolean("synchronized", SYNCHRONIZED.0)
+                .parameter()
+                .start(true)
+                .description("one random draw per step shared by all agents"),
+            Variable::string("policy_in", POLICY_IN.0)
+                .parameter()
+                .description("policy file to start from (empty: fresh weights)"),
+            Variable::string("policy_out", POLICY_OUT.0)
+                .parameter()
+                .description("policy file written at fmi2Terminate (empty: none)"),
+            Variable::string("config", CONFIG.0)
+                .parameter()
+                .description("a whole drl ControllerConfig as TOML; replaces the preset and the parameters above"),
+        ];
+        for (i, name) in GAIN_NAMES.iter().enumerate() {
+            vars.push(real_param(
+                name,
+                GAINS[i],
+                GAIN_STARTS[i],
+                "Eq. 5 gain for source = linear",
+            ));
+        }
+        for (i, name) in OFFSET_NAMES.iter().enumerate() {
+            vars.push(
+                real_param(name, OFFSETS[i], OFFSET_STARTS[i], "Eq. 5 offset for source = linear")
+                    .unit(if i == 2 { "deg/s" } else { "mm/s" }),
+            );
+        }
+        vars
+    }
+
+    fn new(values: &mut Values, _env: &Environment) -> Result<Self, String> {
+        let model = ControllerModel::build(values, true)?;
+        model.write_outputs(values, [0.0; 3]);
+        Ok(model)
+    }
+
+    fn do_step(&mut self, v: &mut Values, _time: f64, _step: f64) -> Result<(), StepError> {
+        let obs = [v.real(RHO), v.real(GAMMA), v.real(PHI), v.real(PSI)];
+        let n = self.controller.config().agents.len();
+        let rewards = [v.real(REWARD_X), v.real(REWARD_Y), v.real(REWARD_THETA)];
+        let done = v.boolean(DONE);
+        // Non-finite inputs cannot arrive through the glue (it refuses NaN at fmi2SetReal);
+        // the controller still guards itself and counts a rejection in `rejected`.
+        let a = self.controller.step(&obs, &rewards[..n], done);
+        let mut action = [0.0; 3];
+        action[..a.len()].copy_from_slice(a);
+        self.write_outputs(v, action);
+        Ok(())
+    }
+
+    fn terminate(&mut self, _values: &Values) -> Result<(), String> {
+        match &self.policy_out {
+            Some(path) => self
+                .controller
+                .save_policy_file(path)
+                .map_err(|e| format!("policy_out {}: {e}", path.display())),
+            None => Ok(()),
+        }
+    }
+
+    const CAN_SAVE: bool = true;
+
+    fn save(&self) -> Result<Vec<u8>, String> {
+        Ok(self.controller.snapshot())
+    }
+
+    fn load(values: &Values, _env: &Environment, bytes: &[u8]) -> Result<Self, String> {
+        let mut model = ControllerModel::build(values, false)?;
+        model
+            .controller
+            .restore(bytes)
+            .map_err(|e| format!("FMU state: {e}"))?;
+        Ok(model)
+    }
+}

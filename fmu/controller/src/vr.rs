@@ -1,0 +1,91 @@
+//! Value references of the controller's variables, one handle per variable.
+
+use fmi2::{BooleanRef, IntegerRef, RealRef, StringRef};
+
+/// Input: robot-ball distance rho (mm); x for the mountain car.
+pub const RHO: RealRef = RealRef(0);
+/// Input: ball bearing gamma (deg); xdot for the mountain car.
+pub const GAMMA: RealRef = RealRef(1);
+/// Input: robot-ball-target angle phi (deg); y for the mountain car.
+pub const PHI: RealRef = RealRef(2);
+/// Input: ball-target distance psi (mm); ydot for the mountain car.
+pub const PSI: RealRef = RealRef(3);
+/// Input: reward of agent x.
+pub const REWARD_X: RealRef = RealRef(4);
+/// Input: reward of agent y.
+pub const REWARD_Y: RealRef = RealRef(5);
+/// Input: reward of agent theta.
+pub const REWARD_THETA: RealRef = RealRef(6);
+/// Output: forward speed command (mm/s); fx for the mountain car.
+pub const VX: RealRef = RealRef(7);
+/// Output: sideways speed command (mm/s); fy for the mountain car.
+pub const VY: RealRef = RealRef(8);
+/// Output: turn rate command (deg/s).
+pub const VTHETA: RealRef = RealRef(9);
+/// Output: exploration probability of the current episode.
+pub const EPSILON: RealRef = RealRef(10);
+/// Output: transfer probability of the current episode.
+pub const BETA: RealRef = RealRef(11);
+/// Parameter: learning rate alpha.
+pub const ALPHA: RealRef = RealRef(12);
+/// Parameter: trace decay lambda.
+pub const LAMBDA: RealRef = RealRef(13);
+/// Parameter: discount gamma (named `discount` in the FMU: `gamma` is the bearing input).
+pub const DISCOUNT: RealRef = RealRef(14);
+/// Parameter: initial exploration probability.
+pub const EPSILON0: RealRef = RealRef(15);
+/// Parameter: decay factor of Eq. 3.
+pub const DEC: RealRef = RealRef(16);
+/// Parameter: initial transfer probability.
+pub const BETA0: RealRef = RealRef(17);
+/// Parameter: NeASh scale factor.
+pub const NEASH_RHO: RealRef = RealRef(18);
+/// Parameter: initial Q when `paper_q0` is false.
+pub const Q0: RealRef = RealRef(19);
+/// Parameters: Eq. 5 gains, row-major (vx, vy, vtheta) x (rho, gamma, phi), reals 20..=28.
+pub const GAINS: [RealRef; 9] = [
+    RealRef(20),
+    RealRef(21),
+    RealRef(22),
+    RealRef(23),
+    RealRef(24),
+    RealRef(25),
+    RealRef(26),
+    RealRef(27),
+    RealRef(28),
+];
+/// Parameters: Eq. 5 offsets of vx, vy, vtheta.
+pub const OFFSETS: [RealRef; 3] = [RealRef(29), RealRef(30), RealRef(31)];
+
+/// Output: completed episodes.
+pub const EPISODE: IntegerRef = IntegerRef(0);
+/// Output: learning updates made.
+pub const UPDATES: IntegerRef = IntegerRef(1);
+/// Output: steps rejected for non-finite inputs.
+pub const REJECTED: IntegerRef = IntegerRef(2);
+/// Parameter: maxEpisodes of Eq. 3.
+pub const MAX_EPISODES: IntegerRef = IntegerRef(3);
+/// Parameter: seed.
+pub const SEED: IntegerRef = IntegerRef(4);
+
+/// Input: the plant's episode ended at this step.
+pub const DONE: BooleanRef = BooleanRef(0);
+/// Parameter: learning on.
+pub const LEARNING: BooleanRef = BooleanRef(1);
+/// Parameter: the paper's per-scheme initial Q.
+pub const PAPER_Q0: BooleanRef = BooleanRef(2);
+/// Parameter: synchronized exploration.
+pub const SYNCHRONIZED: BooleanRef = BooleanRef(3);
+
+/// Parameter: task preset.
+pub const TASK: StringRef = StringRef(0);
+/// Parameter: scheme.
+pub const SCHEME: StringRef = StringRef(1);
+/// Parameter: source of knowledge.
+pub const SOURCE: StringRef = StringRef(2);
+/// Parameter: policy file to start from.
+pub const POLICY_IN: StringRef = StringRef(3);
+/// Parameter: policy file written at termination.
+pub const POLICY_OUT: StringRef = StringRef(4);
+/// Parameter: a whole drl configuration as TOML.
+pub const CONFIG: StringRef = StringRef(5);

@@ -1,0 +1,8 @@
+//! Compiles the C shim that receives the variadic FMI logger for the importer.
+fn main() {
+    println!("cargo:rerun-if-changed=csrc/logger_shim.c");
+    cc::Build::new()
+        .file("csrc/logger_shim.c")
+        .warnings(true)
+        .compile("naodrl_fmi2_logger_shim");
+}

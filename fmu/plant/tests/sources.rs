@@ -1,0 +1,83 @@
+//! The authors' sources of knowledge, measured on the plant over 1000 episodes each.
+//!
+//! The linear sources formally live in the drl crate; here they are written inline, exactly
+//! as the research notes give them, to check the plant against the paper's figures.
+
+use nao_plant::{DribblingParams, EndCause, EpisodeMetrics, Plant, PlantConfig, TaskConfig};
+
+/// Research notes, kicking HQ: if rho < 100 then vx = 120, vy = -0.9 phi, vth = -phi;
+/// else vx = 120, vy = -0.1 phi, vth = gamma.
+fn kick_hq([rho, gamma, phi, _]: [f64; 4]) -> [f64; 3] {
+    if rho < 100.0 {
+        [120.0, -0.9 * phi, -phi]
+    } else {
+        [120.0, -0.1 * phi, gamma]
+    }
+}
+
+/// Research notes, kicking LQ: always the second branch of HQ.
+fn kick_lq([_, gamma, phi, _]: [f64; 4]) -> [f64; 3] {
+    [120.0, -0.1 * phi, gamma]
+}
+
+/// Research notes, dribbling: vx = 1.3 rho - 0.5|gamma| - 0.5|phi|, vy = -9 phi,
+/// vth = 5 (gamma - 0.4 phi).
+fn dribble([rho, gamma, phi, _]: [f64; 4]) -> [f64; 3] {
+    [
+        1.3 * rho - 0.5 * gamma.abs() - 0.5 * phi.abs(),
+        -9.0 * phi,
+        5.0 * (gamma - 0.4 * phi),
+    ]
+}
+
+fn run(
+    cfg: PlantConfig,
+    seed: u64,
+    episodes: usize,
+    policy: fn([f64; 4]) -> [f64; 3],
+) -> Vec<EpisodeMetrics> {
+    let mut plant = Plant::new(cfg, seed).expect("valid config");
+    let mut out = Vec::new();
+    while out.len() < episodes {
+        let o = *plant.output();
+        if o.done {
+            out.push(*plant.last_metrics().expect("metrics after done"));
+        }
+        plant.step(&policy(o.obs));
+    }
+    out
+}
+
+fn rate(ms: &[EpisodeMetrics], pred: impl Fn(&EpisodeMetrics) -> bool) -> f64 {
+    ms.iter().filter(|m| pred(m)).count() as f64 / ms.len() as f64
+}
+
+#[test]
+fn kicking_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
+    let hq = run(PlantConfig::default(), 1, 1000, kick_hq);
+    let lq = run(PlantConfig::default(), 1, 1000, kick_lq);
+    let pushed =
+        |m: &EpisodeMetrics| matches!(m.end, EndCause::Goal | EndCause::Wide | EndCause::Stopped);
+    assert_eq!(rate(&hq, pushed), 1.0);
+    assert_eq!(rate(&lq, pushed), 1.0);
+    let (g_hq, g_lq) = (rate(&hq, |m| m.goal), rate(&lq, |m| m.goal));
+    // 2000-episode figures at seed 1: HQ 23.5 +- 0.9 %, LQ 20.3 +- 0.9 % (paper: HQ ~20 %).
+    assert!((0.18..0.30).contains(&g_hq), "HQ {g_hq}");
+    assert!((0.14..0.27).contains(&g_lq), "LQ {g_lq}");
+    // LQ sends more balls wide (it hardly aligns near the ball).
+    assert!(rate(&lq, |m| m.end == EndCause::Wide) > 3.0 * rate(&hq, |m| m.end == EndCause::Wide));
+}
+
+#[test]
+fn dribbling_source_fitness() {
+    let cfg = PlantConfig::with_task(TaskConfig::Dribbling(DribblingParams::default()));
+    let ms = run(cfg, 1, 1000, dribble);
+    let f: Vec<f64> = ms
+        .iter()
+        .map(|m| m.dribbling.expect("dribbling indices").fitness)
+        .collect();
+    let mean = f.iter().sum::<f64>() / f.len() as f64;
+    // 2000 episodes at seed 1: F 14.0 +- 0.2 % (paper, SimRobot 3D: about 45 %).
+    assert!((10.0..20.0).contains(&mean), "F {mean}");
+    assert!(rate(&ms, |m| m.end == EndCause::TargetReached) > 0.9);
+}
