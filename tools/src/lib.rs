@@ -1,2 +1,26 @@
-//! The naodrl tools: the co-simulation master, the experiment runner and their reports.
+//! The naodrl tools: the co-simulation master, the experiment runner, packing and simulating
+//! FMUs, benchmarks, and the zenoh commands. The binary (`src/main.rs`) only parses flags and
+//! dispatches here.
+//!
+//! # Brief overview
+//!
+//! - [`master`]: steps the controller against the plant, Gauss-Seidel, through
+//!   [`fmi2::Slave`] (natively or through the packed FMUs).
+//! - [`runner`]: a scenario's schemes and runs on all cores, checkpoints and resume, and the
+//!   [`report`]s; [`scenario`] reads the TOML files.
+//! - [`pack`], [`simulate`], [`ssp`]: FMUs out, any FMU simulated alone, the loop as SSP.
+//! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters.
+//! - [`robot`]: the bridge, the emulated robot, the recorder, the message codec.
+#![deny(missing_docs)]
+
+pub mod bench;
+pub mod cli;
+pub mod master;
+pub mod pack;
 pub mod report;
+pub mod robot;
+pub mod runner;
+pub mod scenario;
+pub mod simulate;
+pub mod ssp;
+pub mod tune;

@@ -1,1 +1,79 @@
-fn main() {}
+//! The `naodrl` command: parses flags and hands each subcommand to the library.
+
+use clap::Parser;
+use naodrl::cli::{Cli, Command};
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Pack { out } => {
+            for path in naodrl::pack::pack(&out)? {
+                println!("{}", path.display());
+            }
+            Ok(())
+        }
+        Command::Simulate {
+            fmu,
+            stop_time,
+            step_size,
+            start_time,
+            input,
+            set,
+            out,
+        } => naodrl::simulate::simulate(&naodrl::simulate::SimulateArgs {
+            fmu,
+            start_time,
+            stop_time,
+            step_size,
+            input,
+            set,
+            out,
+        }),
+        Command::Run(args) => naodrl::runner::run_command(&args).map(|_| ()),
+        Command::Tune {
+            scenario,
+            scheme,
+            params,
+            runs,
+            episodes,
+            passes,
+            jobs,
+            seed,
+            out,
+        } => naodrl::tune::tune(&naodrl::tune::TuneArgs {
+            scenario,
+            scheme,
+            params,
+            runs,
+            episodes,
+            passes,
+            jobs,
+            seed,
+            out,
+        }),
+        Command::Plot { dir } => {
+            let png = naodrl::report::plot_dir(&dir)?;
+            println!("{}", png.display());
+            Ok(())
+        }
+        Command::ExportSsp {
+            scenario,
+            scheme,
+            out,
+        } => naodrl::ssp::export_ssp(&scenario, scheme.as_deref(), &out),
+        Command::Bench {
+            json,
+            steps,
+            no_bridge,
+        } => naodrl::bench::bench(json, steps, !no_bridge),
+        Command::Robot(args) => naodrl::robot::bridge(&args),
+        Command::RobotSim(args) => naodrl::robot::robot_sim(&args),
+        Command::Record {
+            out,
+            key,
+            duration,
+            zenoh_config,
+        } => naodrl::robot::record(&out, &key, duration, zenoh_config.as_deref()),
+        Command::Msg { direction, kind } => naodrl::robot::msg(&direction, &kind),
+    }
+}

@@ -78,6 +78,7 @@ pub struct Controller {
     learning: bool,
     pending: bool,
     rejected: u64,
+    updates: u64,
     out: Vec<f64>,
     zero: Vec<f64>,
     source: Vec<f64>,
@@ -97,6 +98,7 @@ impl Controller {
             learning: config.scheme != Scheme::SourceOnly,
             pending: false,
             rejected: 0,
+            updates: 0,
             out: vec![0.0; m],
             zero: vec![0.0; m],
             source: vec![0.0; m],
@@ -177,6 +179,7 @@ impl Controller {
         if done {
             if learn {
                 self.sys.learn(rewards, true);
+                self.updates += 1;
             }
             self.set_episode(self.episode + 1);
             self.sys.clear_traces();
@@ -205,6 +208,7 @@ impl Controller {
             .select(obs, &self.source, &ctx, &mut self.rng, &mut self.out);
         if learn {
             self.sys.learn(rewards, false);
+            self.updates += 1;
         }
         self.sys.commit();
         self.pending = true;
@@ -234,6 +238,11 @@ impl Controller {
     /// Current transfer probability.
     pub fn beta(&self) -> f64 {
         self.beta
+    }
+
+    /// Learning updates made (one per step with a pending `(s, a)` while learning).
+    pub fn updates(&self) -> u64 {
+        self.updates
     }
 
     /// Steps rejected by [`step`](Self::step) for bad inputs.
@@ -325,6 +334,7 @@ impl Controller {
             learning: self.learning,
             pending: self.pending,
             rejected: self.rejected,
+            updates: self.updates,
             rng_seed: self.rng.get_seed(),
             rng_stream: self.rng.get_stream(),
             rng_word_pos: self.rng.get_word_pos(),
@@ -353,6 +363,7 @@ impl Controller {
         c.learning = state.learning;
         c.pending = state.pending;
         c.rejected = state.rejected;
+        c.updates = state.updates;
         c.rng = ChaCha8Rng::from_seed(state.rng_seed);
         c.rng.set_stream(state.rng_stream);
         c.rng.set_word_pos(state.rng_word_pos);

@@ -276,6 +276,7 @@ fn sparse_learning_stays_close_to_dense() {
             .iter()
             .zip(wd)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        eprintln!("sparse vs dense learning: max weight error {err:e}, scale {scale}");
         assert!(
             scale > 0.1 && err < 1e-3 * scale,
             "err {err}, scale {scale}"

@@ -6,18 +6,27 @@
 //! RBF: cores sit on a regular grid over a box; core `k` of axis `d` is at
 //! `min_d + k * h_d` with spacing `h_d = (max_d - min_d) / (count_d - 1)`. A feature is the
 //! product of one-dimensional Gaussians, `phi = prod_d exp(-(x_d - c_d)^2 / (2 sigma_d^2))`,
-//! with `sigma_d = sigma * h_d` (`sigma` in spacings, 0.5 by default). Normalised, the
-//! features are divided by their sum, so `Q = sum(phi w) / sum(phi)` as in the authors' code;
-//! the learner's gradient is then the normalised feature vector. Sparse evaluation keeps only
-//! the cores within `radius` spacings of `x` on each axis (a box, not a ball); the sum in the
-//! normalisation runs over the same cores. Inputs outside the box are clamped to it.
+//! with `sigma_d = sigma * h_d` (`sigma` in spacings, 0.5 by default), that is
+//! `phi = exp(-q / (2 sigma^2))` with `q = sum_d ((x_d - c_d) / h_d)^2` the squared distance
+//! in spacings. Normalised, the features are divided by their sum, so
+//! `Q = sum(phi w) / sum(phi)` as in the authors' code; the learner's gradient is then the
+//! normalised feature vector. Inputs outside the box are clamped to it.
 //!
-//! Why `radius = 2` by default: with `sigma = 0.5` spacing, a core `k` spacings away weighs
-//! `exp(-2 k^2)`. At radius 2 every core left out weighs at most `exp(-8) = 3.4e-4` of a core
-//! on the state, and `sparse_matches_dense` measures a worst normalised-Q error of 3.8e-4 of
-//! the weight range over 2000 random kicking states (stated tolerance 1e-3); at radius 1.5 the
-//! same test gives 1.2e-2 (a left-out core can sit just beyond 1.5 spacings, weight
-//! `exp(-4.5)`), so 1.5 is not harmless. Radius 2 keeps 4 or 5 cores per axis.
+//! Sparse evaluation keeps only the cores within `radius` spacings of `x` in the Euclidean
+//! sense, `q <= radius^2` (a ball in spacing units, not a box); the sum in the normalisation
+//! runs over the same cores. The candidates are enumerated axis by axis over the bounding
+//! box, each axis's range shrunk to what the partial sum of the earlier axes leaves, so only
+//! kept cores are visited. Should the ball hold no core (radius below `sqrt(dims) / 2`), the
+//! nearest core is kept alone.
+//!
+//! Why `radius = 2.25` by default: with `sigma = 0.5` spacing, every core left out weighs at
+//! most `exp(-2 radius^2)` of a core on the state (`exp(-10.1) = 4e-5` at 2.25,
+//! `exp(-8) = 3.4e-4` at 2). A ball keeps about `4/3 pi radius^3` cores (48 at 2.25, 33 at
+//! 2; the old per-axis box of radius 2 kept up to 125), but it leaves out more cores near
+//! the bound than the box did, and the normalised error is set by how many lie just outside.
+//! `sparse_matches_dense` measures the worst normalised-Q error over 2000 random kicking
+//! states with random weights in [-1, 1]: 1.6e-4 at 2.25 (the old box: 3.8e-4), but 1.1e-3
+//! at 2, so the ball of radius 2 is three times worse than the box it would replace.
 
 use serde::{Deserialize, Serialize};
 
@@ -55,13 +64,18 @@ impl Axis {
     }
 }
 
+/// Default sparse radius, in spacings (Euclidean); see the module doc.
+pub const DEFAULT_RADIUS: f64 = 2.25;
+
 /// Which cores an RBF grid evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Support {
-    /// Only cores within `radius` spacings of the state on every axis.
+    /// Only cores within `radius` spacings of the state, Euclidean: `sum_d ((x_d - c_d) /
+    /// h_d)^2 <= radius^2`.
     Sparse {
-        /// Truncation radius in spacings (default 2 for sigma = 0.5 spacing).
+        /// Truncation radius in spacings, Euclidean ([`DEFAULT_RADIUS`] for sigma = 0.5
+        /// spacing).
         radius: f64,
     },
     /// Every core (to check that truncation is harmless; slow).
@@ -70,7 +84,9 @@ pub enum Support {
 
 impl Default for Support {
     fn default() -> Self {
-        Support::Sparse { radius: 2.0 }
+        Support::Sparse {
+            radius: DEFAULT_RADIUS,
+        }
     }
 }
 
@@ -86,7 +102,7 @@ pub struct RbfConfig {
     /// Normalise the features to sum 1 (default true, as in the authors' code).
     #[serde(default = "default_true")]
     pub normalised: bool,
-    /// Sparse (default, radius 2 spacings) or dense evaluation.
+    /// Sparse (default, radius [`DEFAULT_RADIUS`] spacings, Euclidean) or dense evaluation.
     #[serde(default)]
     pub support: Support,
 }
@@ -118,7 +134,8 @@ pub enum FeatureConfig {
 }
 
 impl FeatureConfig {
-    /// An RBF grid with the defaults (sigma half a spacing, normalised, sparse radius 2).
+    /// An RBF grid with the defaults (sigma half a spacing, normalised, sparse radius
+    /// [`DEFAULT_RADIUS`]).
     pub fn rbf(axes: Vec<Axis>) -> Self {
         FeatureConfig::Rbf(RbfConfig {
             axes,
@@ -182,14 +199,36 @@ impl FeatureConfig {
 }
 
 /// The active features of a state: indices and values (structure of arrays), plus scratch.
-#[derive(Clone, Debug, Default, PartialEq)]
+///
+/// Equality compares the features only, not the scratch.
+#[derive(Clone, Debug, Default)]
 pub struct ActiveSet {
     /// Feature indices (row-major over the axes: the first axis varies slowest).
     pub idx: Vec<u32>,
     /// Feature values, normalised when the map is.
     pub phi: Vec<f64>,
-    tmp_idx: Vec<u32>,
-    tmp_phi: Vec<f64>,
+    scratch: Scratch,
+}
+
+impl PartialEq for ActiveSet {
+    fn eq(&self, other: &Self) -> bool {
+        self.idx == other.idx && self.phi == other.phi
+    }
+}
+
+/// Per-axis candidate cores of an RBF evaluation, reused from step to step.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    /// Position of the state on each axis, in spacings from `min`.
+    u: Vec<f64>,
+    /// First candidate core of each axis.
+    lo: Vec<usize>,
+    /// Offset of each axis's candidates in `g` and `sq`.
+    off: Vec<usize>,
+    /// One-dimensional Gaussian of each candidate core.
+    g: Vec<f64>,
+    /// Squared distance of each candidate core, in spacings.
+    sq: Vec<f64>,
 }
 
 impl ActiveSet {
@@ -243,6 +282,26 @@ impl RbfGrid {
     }
 }
 
+/// `floor(x)` as an integer, saturating at the `i64` range (inline: no libm call).
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
+    } else {
+        t
+    }
+}
+
+/// `ceil(x)` as an integer, saturating at the `i64` range (inline: no libm call).
+fn ceil(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x {
+        t + 1
+    } else {
+        t
+    }
+}
+
 /// Position of `x` on `a` in spacings from `min` (clamped), and the spacing.
 fn position(a: &Axis, x: f64) -> (f64, f64) {
     if a.count <= 1 {
@@ -250,6 +309,102 @@ fn position(a: &Axis, x: f64) -> (f64, f64) {
     }
     let h = (a.max - a.min) / (a.count - 1) as f64;
     ((x.clamp(a.min, a.max) - a.min) / h, h)
+}
+
+impl RbfGrid {
+    /// Squared radius of the kept ball in spacings (infinite when dense).
+    fn radius2(&self) -> f64 {
+        match self.config.support {
+            Support::Dense => f64::INFINITY,
+            Support::Sparse { radius } => radius * radius,
+        }
+    }
+
+    /// Fills the scratch with each axis's candidate cores (the ball's bounding box).
+    fn candidates(&self, x: &[f64], s: &mut Scratch) {
+        let inv = 1.0 / (2.0 * self.config.sigma * self.config.sigma);
+        let r = self.radius2().sqrt();
+        s.u.clear();
+        s.lo.clear();
+        s.off.clear();
+        s.g.clear();
+        s.sq.clear();
+        for (a, &xd) in self.config.axes.iter().zip(x) {
+            let (u, _) = position(a, xd);
+            let last = a.count - 1;
+            let lo = ceil(u - r).max(0) as usize;
+            let hi = floor(u + r).clamp(0, last as i64) as usize;
+            // No core within r on this axis: the nearest one is the candidate (for the
+            // fallback of `active`; the ball then holds no core).
+            let (lo, hi) = if lo > hi {
+                let k = (u.round() as usize).min(last);
+                (k, k)
+            } else {
+                (lo, hi)
+            };
+            s.u.push(u);
+            s.lo.push(lo);
+            s.off.push(s.g.len());
+            for k in lo..=hi {
+                let d = u - k as f64;
+                s.sq.push(d * d);
+                s.g.push((-d * d * inv).exp());
+            }
+        }
+        s.off.push(s.g.len());
+    }
+
+    /// Pushes the kept cores of axes `d..` under the partial core `(idx, q, phi)` of the
+    /// earlier axes; returns the sum of the pushed values.
+    #[allow(clippy::too_many_arguments)]
+    fn walk(
+        &self,
+        s: &Scratch,
+        d: usize,
+        idx: u32,
+        q: f64,
+        phi: f64,
+        out_idx: &mut Vec<u32>,
+        out_phi: &mut Vec<f64>,
+    ) -> f64 {
+        let count = self.config.axes[d].count as u32;
+        let (lo, off, n) = (s.lo[d], s.off[d], s.off[d + 1] - s.off[d]);
+        let rem = self.radius2() - q;
+        let (first, end) = if rem.is_infinite() {
+            (0, n)
+        } else {
+            // (u - k)^2 <= rem  <=>  k in [u - sqrt(rem), u + sqrt(rem)].
+            let h = rem.max(0.0).sqrt();
+            let u = s.u[d] - lo as f64;
+            let first = ceil(u - h).max(0) as usize;
+            let end = (floor(u + h) + 1).clamp(0, n as i64) as usize;
+            (first.min(end), end)
+        };
+        let (g, sq) = (&s.g[off..off + n], &s.sq[off..off + n]);
+        let base = idx * count + lo as u32;
+        let mut sum = 0.0;
+        if d + 1 == s.lo.len() {
+            for (t, &gt) in (first..end).zip(&g[first..end]) {
+                let p = phi * gt;
+                out_idx.push(base + t as u32);
+                out_phi.push(p);
+                sum += p;
+            }
+        } else {
+            for ((t, &gt), &st) in (first..end).zip(&g[first..end]).zip(&sq[first..end]) {
+                sum += self.walk(
+                    s,
+                    d + 1,
+                    base + t as u32,
+                    q + st,
+                    phi * gt,
+                    out_idx,
+                    out_phi,
+                );
+            }
+        }
+        sum
+    }
 }
 
 impl FeatureMap for RbfGrid {
@@ -262,42 +417,30 @@ impl FeatureMap for RbfGrid {
     }
 
     fn active(&self, x: &[f64], out: &mut ActiveSet) {
-        let inv = 1.0 / (2.0 * self.config.sigma * self.config.sigma);
-        out.idx.clear();
-        out.phi.clear();
-        out.idx.push(0);
-        out.phi.push(1.0);
-        let mut total = 1.0;
-        for (a, &xd) in self.config.axes.iter().zip(x) {
-            let (u, _) = position(a, xd);
-            let last = a.count - 1;
-            let (lo, hi) = match self.config.support {
-                Support::Dense => (0, last),
-                Support::Sparse { radius } => {
-                    let lo = (u - radius).ceil().max(0.0) as usize;
-                    let hi = ((u + radius).floor() as usize).min(last);
-                    (lo.min(hi), hi)
-                }
-            };
-            std::mem::swap(&mut out.idx, &mut out.tmp_idx);
-            std::mem::swap(&mut out.phi, &mut out.tmp_phi);
-            out.idx.clear();
-            out.phi.clear();
-            let mut sum = 0.0;
-            for k in lo..=hi {
-                let d = u - k as f64;
-                let g = (-d * d * inv).exp();
-                sum += g;
-                for (&i, &p) in out.tmp_idx.iter().zip(&out.tmp_phi) {
-                    out.idx.push(i * a.count as u32 + k as u32);
-                    out.phi.push(p * g);
-                }
+        let ActiveSet { idx, phi, scratch } = out;
+        idx.clear();
+        phi.clear();
+        self.candidates(x, scratch);
+        let mut total = self.walk(scratch, 0, 0, 0.0, 1.0, idx, phi);
+        if idx.is_empty() {
+            // The ball holds no core: keep the nearest one.
+            let (mut j, mut p) = (0u32, 1.0);
+            for (d, a) in self.config.axes.iter().enumerate() {
+                let s = &*scratch;
+                let (g, sq) = (&s.g[s.off[d]..s.off[d + 1]], &s.sq[s.off[d]..s.off[d + 1]]);
+                let t = (0..g.len())
+                    .min_by(|&i, &k| sq[i].total_cmp(&sq[k]))
+                    .unwrap_or(0);
+                j = j * a.count as u32 + (s.lo[d] + t) as u32;
+                p *= g[t];
             }
-            total *= sum;
+            idx.push(j);
+            phi.push(p);
+            total = p;
         }
         if self.config.normalised {
             let s = 1.0 / total;
-            out.phi.iter_mut().for_each(|p| *p *= s);
+            phi.iter_mut().for_each(|p| *p *= s);
         }
     }
 }
@@ -428,23 +571,103 @@ mod tests {
         g.active(&[400.0, 3.0, -33.0], &mut out);
         let s: f64 = out.phi.iter().sum();
         assert!((s - 1.0).abs() < 1e-12);
-        // radius 2: 4 or 5 cores per axis.
-        assert!(out.len() >= 64 && out.len() <= 125, "{}", out.len());
     }
 
-    /// Sparse (default radius 2) against dense: the worst normalised Q error over random states
-    /// and random weights in [-1, 1] is below 1e-3 (stated tolerance), i.e. 0.05 % of the
-    /// weight range; with radius 1.5 or 1.0 it is not, which shows the test can fail.
+    /// Squared distance in spacings from `x` to core `j` of the kicking grid.
+    fn q_of(j: u32, x: &[f64; 3]) -> f64 {
+        let j = j as usize;
+        let k = [j / (11 * 13), (j / 13) % 11, j % 13];
+        let (min, h) = ([0.0, -70.0, -90.0], [800.0 / 14.0, 14.0, 15.0]);
+        (0..3)
+            .map(|d| ((x[d] - min[d]) / h[d] - k[d] as f64).powi(2))
+            .sum()
+    }
+
+    /// The sparse set is exactly the dense cores with `q <= radius^2` (same values, same
+    /// order), and in the interior it holds about `4/3 pi r^3` cores on average (within 5 %).
+    #[test]
+    fn sparse_is_the_ball() {
+        let dense = kicking(Support::Dense, false);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut d, mut s) = (ActiveSet::default(), ActiveSet::default());
+        for radius in [1.0, 2.0, 2.5] {
+            let sparse = kicking(Support::Sparse { radius }, false);
+            let (mut total, n) = (0usize, 1000);
+            for i in 0..n {
+                // Half the states anywhere (edges, corners), half in the interior.
+                let x = if i % 2 == 0 {
+                    [
+                        rng.gen_range(-50.0..850.0),
+                        rng.gen_range(-80.0..80.0),
+                        rng.gen_range(-100.0..100.0),
+                    ]
+                } else {
+                    [
+                        rng.gen_range(200.0..600.0),
+                        rng.gen_range(-35.0..35.0),
+                        rng.gen_range(-45.0..45.0),
+                    ]
+                };
+                dense.active(&x, &mut d);
+                sparse.active(&x, &mut s);
+                let xc = [
+                    x[0].clamp(0.0, 800.0),
+                    x[1].clamp(-70.0, 70.0),
+                    x[2].clamp(-90.0, 90.0),
+                ];
+                let want: Vec<(u32, f64)> = d
+                    .idx
+                    .iter()
+                    .zip(&d.phi)
+                    .filter(|(&j, _)| q_of(j, &xc) <= radius * radius)
+                    .map(|(&j, &p)| (j, p))
+                    .collect();
+                assert_eq!(s.len(), want.len(), "r {radius}, x {x:?}");
+                for ((&j, &p), &(wj, wp)) in s.idx.iter().zip(&s.phi).zip(&want) {
+                    assert_eq!(j, wj);
+                    assert!((p - wp).abs() <= 1e-14, "{p} vs {wp}");
+                }
+                if i % 2 == 1 {
+                    total += s.len();
+                }
+            }
+            let mean = total as f64 / (n / 2) as f64;
+            let ball = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+            assert!(
+                (mean / ball - 1.0).abs() < 0.05,
+                "r {radius}: {mean} vs {ball}"
+            );
+        }
+    }
+
+    /// A ball too small to hold a core keeps the nearest core alone, normalised to 1.
+    #[test]
+    fn tiny_radius_keeps_the_nearest_core() {
+        let g = kicking(Support::Sparse { radius: 0.1 }, true);
+        let mut out = ActiveSet::default();
+        // Spacings: 57.14 mm, 14 deg, 15 deg; nearest core (2, 5, 3).
+        g.active(&[130.0, 4.0, -40.0], &mut out);
+        assert_eq!(out.idx, vec![2 * 143 + 5 * 13 + 3]);
+        assert_eq!(out.phi, vec![1.0]);
+    }
+
+    /// Sparse against dense: the worst normalised Q error over 2000 random states and random
+    /// weights in [-1, 1], per radius (measured: 1.3e-5 at 2.5, 1.6e-4 at 2.25, 1.1e-3 at 2,
+    /// 3.2e-2 at 1.5; the old per-axis box of radius 2 gave 3.8e-4). At the default radius it
+    /// is below 3e-4 (stated tolerance: 0.015 % of the weight range, no worse than the old
+    /// box); at radius 2 it is above, which shows the test can fail.
     #[test]
     fn sparse_matches_dense() {
         let dense = kicking(Support::Dense, true);
-        let sparse = kicking(Support::default(), true);
-        let mid = kicking(Support::Sparse { radius: 1.5 }, true);
-        let coarse = kicking(Support::Sparse { radius: 1.0 }, true);
+        let radii = [DEFAULT_RADIUS, 2.5, 2.0, 1.5];
+        let grids: Vec<RbfGrid> = radii
+            .iter()
+            .map(|&radius| kicking(Support::Sparse { radius }, true))
+            .collect();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let w: Vec<f64> = (0..2145).map(|_| rng.gen_range(-1.0..1.0)).collect();
-        let q = |g: &RbfGrid, x: &[f64]| {
-            let mut out = ActiveSet::default();
+        let mut out = ActiveSet::default();
+        let mut q = |g: &RbfGrid, x: &[f64]| {
             g.active(x, &mut out);
             out.idx
                 .iter()
@@ -452,7 +675,7 @@ mod tests {
                 .map(|(&j, &p)| p * w[j as usize])
                 .sum::<f64>()
         };
-        let (mut worst, mut worst_mid, mut worst_coarse) = (0.0f64, 0.0f64, 0.0f64);
+        let mut worst = [0.0f64; 4];
         for _ in 0..2000 {
             let x = [
                 rng.gen_range(0.0..800.0),
@@ -460,16 +683,15 @@ mod tests {
                 rng.gen_range(-90.0..90.0),
             ];
             let qd = q(&dense, &x);
-            worst = worst.max((q(&sparse, &x) - qd).abs());
-            worst_mid = worst_mid.max((q(&mid, &x) - qd).abs());
-            worst_coarse = worst_coarse.max((q(&coarse, &x) - qd).abs());
+            for (e, g) in worst.iter_mut().zip(&grids) {
+                *e = e.max((q(g, &x) - qd).abs());
+            }
         }
-        eprintln!(
-            "worst |Q sparse - Q dense|: r=2 {worst:e}, r=1.5 {worst_mid:e}, r=1 {worst_coarse:e}"
-        );
-        assert!(worst < 1e-3, "sparse 1.5 error {worst}");
-        assert!(worst_mid > 1e-3, "radius 1.5 error {worst_mid}");
-        assert!(worst_coarse > worst_mid, "radius 1.0 error {worst_coarse}");
+        eprintln!("worst |Q sparse - Q dense| at radii {radii:?}: {worst:?}");
+        assert!(worst[0] < 3e-4, "default radius error {}", worst[0]);
+        assert!(worst[1] < worst[0], "radius 2.5 error {}", worst[1]);
+        assert!(worst[2] > 3e-4, "radius 2 error {}", worst[2]);
+        assert!(worst[3] > worst[2], "radius 1.5 error {}", worst[3]);
     }
 
     #[test]

@@ -16,7 +16,7 @@
 //!   u32 T tables, each: u32 n_features, u32 n_actions, n_features*n_actions f64 weights
 //!       (feature-major: row j = the n_actions weights of feature j)
 //! snapshot body, after that:
-//!   u8 learning, u8 pending, u64 rejected steps
+//!   u8 learning, u8 pending, u64 rejected steps, u64 learning updates
 //!   32 bytes ChaCha8 seed, u64 stream, u128 word position
 //!   per table: u32 pending action, u32 n, n x (u32 feature, f64 phi) pending features,
 //!              u32 m, m x (u32 feature, u32 action, f64 value) traces
@@ -133,6 +133,8 @@ pub struct RunState {
     pub pending: bool,
     /// Rejected steps so far.
     pub rejected: u64,
+    /// Learning updates so far.
+    pub updates: u64,
     /// ChaCha8 seed.
     pub rng_seed: [u8; 32],
     /// ChaCha8 stream.
@@ -216,6 +218,7 @@ pub fn encode_snapshot(
     b.push(s.learning as u8);
     b.push(s.pending as u8);
     b.extend_from_slice(&s.rejected.to_le_bytes());
+    b.extend_from_slice(&s.updates.to_le_bytes());
     b.extend_from_slice(&s.rng_seed);
     b.extend_from_slice(&s.rng_stream.to_le_bytes());
     b.extend_from_slice(&s.rng_word_pos.to_le_bytes());
@@ -386,6 +389,7 @@ pub fn decode_snapshot(bytes: &[u8]) -> Result<(PolicyFile, RunState), PolicyErr
     let learning = r.u8()? != 0;
     let pending = r.u8()? != 0;
     let rejected = r.u64()?;
+    let updates = r.u64()?;
     let rng_seed = r.arr::<32>()?;
     let rng_stream = r.u64()?;
     let rng_word_pos = u128::from_le_bytes(r.arr()?);
@@ -419,6 +423,7 @@ pub fn decode_snapshot(bytes: &[u8]) -> Result<(PolicyFile, RunState), PolicyErr
             learning,
             pending,
             rejected,
+            updates,
             rng_seed,
             rng_stream,
             rng_word_pos,

@@ -140,24 +140,53 @@ impl Learner {
         self.traces.clear();
     }
 
-    /// `q[a] = sum_j phi_j w[j, a]` for every action (`q.len() == n_actions`).
+    /// Row `j` of the weights: the `n_actions` weights of feature `j`.
+    fn row(&self, j: u32) -> &[f64] {
+        &self.weights[j as usize * self.n_actions..][..self.n_actions]
+    }
+
+    /// `q[a] = sum_j phi_j w[j, a]` for every action (`q.len() == n_actions`; a longer `q`
+    /// keeps its tail, a shorter one gets the first actions).
+    ///
+    /// The features are taken four at a time, `q += (p0 r0 + p1 r1) + (p2 r2 + p3 r3)`,
+    /// the rest one at a time, `q += p r`: four weight rows stream through each pass over
+    /// `q`. [`q`](Self::q) adds in the same order, so `q(s, a) == q_all(s)[a]` bit for bit.
     pub fn q_all(&self, s: &ActiveSet, q: &mut [f64]) {
-        q.iter_mut().for_each(|v| *v = 0.0);
-        for (&j, &phi) in s.idx.iter().zip(&s.phi) {
-            let row = &self.weights[j as usize * self.n_actions..][..self.n_actions];
-            for (qa, &w) in q.iter_mut().zip(row) {
-                *qa += phi * w;
+        let n = self.n_actions.min(q.len());
+        let q = &mut q[..n];
+        q.fill(0.0);
+        let (idx4, phi4) = (s.idx.chunks_exact(4), s.phi.chunks_exact(4));
+        let (idx1, phi1) = (idx4.remainder(), phi4.remainder());
+        for (j, p) in idx4.zip(phi4) {
+            let (r0, r1, r2, r3) = (
+                self.row(j[0]),
+                self.row(j[1]),
+                self.row(j[2]),
+                self.row(j[3]),
+            );
+            let (r0, r1, r2, r3) = (&r0[..n], &r1[..n], &r2[..n], &r3[..n]);
+            for i in 0..n {
+                q[i] += (p[0] * r0[i] + p[1] * r1[i]) + (p[2] * r2[i] + p[3] * r3[i]);
             }
+        }
+        for (&j, &p) in idx1.iter().zip(phi1) {
+            axpy(q, p, &self.row(j)[..n]);
         }
     }
 
-    /// `Q(s, a)`.
+    /// `Q(s, a)`, summed in the order of [`q_all`](Self::q_all).
     pub fn q(&self, s: &ActiveSet, a: usize) -> f64 {
-        s.idx
-            .iter()
-            .zip(&s.phi)
-            .map(|(&j, &phi)| phi * self.weights[j as usize * self.n_actions + a])
-            .sum()
+        let w = |j: u32| self.weights[j as usize * self.n_actions + a];
+        let (idx4, phi4) = (s.idx.chunks_exact(4), s.phi.chunks_exact(4));
+        let (idx1, phi1) = (idx4.remainder(), phi4.remainder());
+        let mut q = 0.0;
+        for (j, p) in idx4.zip(phi4) {
+            q += (p[0] * w(j[0]) + p[1] * w(j[1])) + (p[2] * w(j[2]) + p[3] * w(j[3]));
+        }
+        for (&j, &p) in idx1.iter().zip(phi1) {
+            q += p * w(j);
+        }
+        q
     }
 
     /// One SARSA(lambda) update for `(s, a, r)` with `next_q = Some(Q(s', a'))`, or `None`
@@ -188,6 +217,22 @@ impl Learner {
     }
 }
 
+/// `y += a x` over `min(y.len(), x.len())` entries, four lanes at a time (vectorised).
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    let n = y.len().min(x.len());
+    let (y, x) = (&mut y[..n], &x[..n]);
+    let mut yc = y.chunks_exact_mut(4);
+    let mut xc = x.chunks_exact(4);
+    for (y4, x4) in (&mut yc).zip(&mut xc) {
+        for (v, &w) in y4.iter_mut().zip(x4) {
+            *v += a * w;
+        }
+    }
+    for (v, &w) in yc.into_remainder().iter_mut().zip(xc.remainder()) {
+        *v += a * w;
+    }
+}
+
 /// Index of the largest value, ties broken towards the lowest index (deterministic).
 pub fn argmax(q: &[f64]) -> usize {
     let mut best = 0;
@@ -202,6 +247,7 @@ pub fn argmax(q: &[f64]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
 
     fn one_hot(j: u32) -> ActiveSet {
         let mut s = ActiveSet::default();
@@ -280,6 +326,41 @@ mod tests {
         assert_eq!(l.q(&s, 1), q[1]);
         assert_eq!(argmax(&[1.0, 3.0, 3.0, 2.0]), 1);
         assert!(!l.set_weights(&[0.0]));
+    }
+
+    /// Seven features (one block of four and three single rows) over 5 actions (one lane
+    /// block and a remainder): q_all is the sum of the scaled rows (small integers and
+    /// halves, so exact), and q agrees with it bit for bit on random values.
+    #[test]
+    fn q_all_blocks_and_remainders() {
+        let (nf, na) = (9, 5);
+        let mut l = Learner::new(SarsaParams::default(), nf, na);
+        let w: Vec<f64> = (0..nf * na).map(|i| (i % 7) as f64 - 3.0).collect();
+        assert!(l.set_weights(&w));
+        let idx = [8u32, 0, 3, 5, 1, 7, 2];
+        let phi = [0.5, 1.0, 2.0, 0.25, 1.5, 3.0, 0.75];
+        let mut s = ActiveSet::default();
+        s.set(&idx, &phi);
+        let mut q = [0.0; 5];
+        l.q_all(&s, &mut q);
+        for (a, &qa) in q.iter().enumerate() {
+            let want: f64 = idx
+                .iter()
+                .zip(&phi)
+                .map(|(&j, &p)| p * w[j as usize * na + a])
+                .sum();
+            assert_eq!(qa, want, "action {a}");
+            assert_eq!(l.q(&s, a), qa);
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let w: Vec<f64> = (0..nf * na).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        assert!(l.set_weights(&w));
+        let phi: Vec<f64> = (0..7).map(|_| rng.gen_range(0.0..1.0)).collect();
+        s.set(&idx, &phi);
+        l.q_all(&s, &mut q);
+        for (a, &qa) in q.iter().enumerate() {
+            assert_eq!(l.q(&s, a).to_bits(), qa.to_bits(), "action {a}");
+        }
     }
 
     #[test]

@@ -4,7 +4,9 @@
 //! entry of `(feature, action)` costs a walk over the few actions traced on that feature.
 //! Each learning step applies every entry to the weights, decays it by `gamma * lambda`, and
 //! drops it once its magnitude falls below `min` (so no value ever becomes subnormal), in one
-//! pass that also rebuilds the chains.
+//! pass that also rebuilds the chains. A head is valid only when its stamp equals the current
+//! generation, so starting a new set of chains (each step, or [`Traces::clear`]) is one
+//! increment instead of a pass over the old entries.
 
 use serde::{Deserialize, Serialize};
 
@@ -34,17 +36,32 @@ pub struct TraceEntry {
 }
 
 /// Sparse eligibility traces of one learner.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Equality compares the live entries (feature, action, value, in order) only.
+#[derive(Clone, Debug)]
 pub struct Traces {
-    head: Vec<u32>,
+    /// Per feature: `[generation stamp, first entry]`.
+    head: Vec<[u32; 2]>,
+    generation: u32,
     entries: Vec<TraceEntry>,
+}
+
+impl PartialEq for Traces {
+    fn eq(&self, other: &Self) -> bool {
+        self.head.len() == other.head.len()
+            && self.entries.len() == other.entries.len()
+            && self.entries.iter().zip(&other.entries).all(|(a, b)| {
+                (a.feature, a.action, a.value.to_bits()) == (b.feature, b.action, b.value.to_bits())
+            })
+    }
 }
 
 impl Traces {
     /// Empty traces over `n_features` features.
     pub fn new(n_features: usize) -> Self {
         Self {
-            head: vec![NONE; n_features],
+            head: vec![[0, NONE]; n_features],
+            generation: 1,
             entries: Vec::new(),
         }
     }
@@ -66,20 +83,39 @@ impl Traces {
 
     /// Bytes held (index plus entry capacity).
     pub fn memory_bytes(&self) -> usize {
-        self.head.capacity() * 4 + self.entries.capacity() * std::mem::size_of::<TraceEntry>()
+        self.head.capacity() * std::mem::size_of::<[u32; 2]>()
+            + self.entries.capacity() * std::mem::size_of::<TraceEntry>()
+    }
+
+    /// Invalidates every head (a new generation).
+    fn new_generation(&mut self) {
+        if self.generation == u32::MAX {
+            self.head.iter_mut().for_each(|h| *h = [0, NONE]);
+            self.generation = 0;
+        }
+        self.generation += 1;
+    }
+
+    /// First entry of `feature`'s chain.
+    fn first(&self, feature: u32) -> u32 {
+        let [g, i] = self.head[feature as usize];
+        if g == self.generation {
+            i
+        } else {
+            NONE
+        }
     }
 
     /// Removes every entry.
     pub fn clear(&mut self) {
-        for e in &self.entries {
-            self.head[e.feature as usize] = NONE;
-        }
+        self.new_generation();
         self.entries.clear();
     }
 
     /// Refreshes the trace of `(feature, action)` with `phi` according to `kind`.
     pub fn visit(&mut self, feature: u32, action: u32, phi: f64, kind: TraceKind) {
-        let mut i = self.head[feature as usize];
+        let first = self.first(feature);
+        let mut i = first;
         while i != NONE {
             let e = &mut self.entries[i as usize];
             if e.action == action {
@@ -91,13 +127,12 @@ impl Traces {
             }
             i = e.next;
         }
-        let next = self.head[feature as usize];
-        self.head[feature as usize] = self.entries.len() as u32;
+        self.head[feature as usize] = [self.generation, self.entries.len() as u32];
         self.entries.push(TraceEntry {
             feature,
             action,
             value: phi,
-            next,
+            next: first,
         });
     }
 
@@ -111,17 +146,17 @@ impl Traces {
         decay: f64,
         min: f64,
     ) {
-        for e in &self.entries {
-            self.head[e.feature as usize] = NONE;
-        }
+        self.new_generation();
+        let generation = self.generation;
         let mut kept = 0;
         for i in 0..self.entries.len() {
             let mut e = self.entries[i];
             weights[e.feature as usize * n_actions + e.action as usize] += step * e.value;
             e.value *= decay;
             if e.value.abs() >= min {
-                e.next = self.head[e.feature as usize];
-                self.head[e.feature as usize] = kept as u32;
+                let h = &mut self.head[e.feature as usize];
+                e.next = if h[0] == generation { h[1] } else { NONE };
+                *h = [generation, kept as u32];
                 self.entries[kept] = e;
                 kept += 1;
             }

@@ -25,7 +25,7 @@ impl Default for GateParams {
 }
 
 /// Counters of a gate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub struct GateStats {
     /// Commands accepted.
     pub accepted: u64,

@@ -44,7 +44,7 @@ impl Default for ImpairParams {
 }
 
 /// Counters of an injector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub struct ImpairStats {
     /// Messages pushed.
     pub pushed: u64,

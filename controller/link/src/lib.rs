@@ -46,6 +46,7 @@
 //!     psi: 1500.0,
 //!     ball_seen: true,
 //!     odometry: [0.0; 3],
+//!     ..RobotState::default()
 //! };
 //! let bytes = state.encode()?;
 //! assert_eq!(&bytes[..8], &RobotState::FINGERPRINT.to_be_bytes());

@@ -164,8 +164,8 @@ mod tests {
 
     #[test]
     fn measures_on_a_private_port() {
-        let s = measure_bridge_rtt(200, "tcp/127.0.0.1:27461").unwrap();
-        assert_eq!(s.n, 200);
+        let s = measure_bridge_rtt(2000, "tcp/127.0.0.1:27461").unwrap();
+        assert_eq!(s.n, 2000);
         assert!(s.p50_us > 0.0 && s.p50_us <= s.p99_us && s.p99_us <= s.max_us);
         eprintln!("bridge rtt: {s:?}");
     }

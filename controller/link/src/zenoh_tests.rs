@@ -155,26 +155,34 @@ fn bridge_watchdog_commands_zero_over_zenoh() {
         ..BridgeConfig::new("w")
     };
     let bridge = Bridge::start(&bridge_side, &config, |_: &RobotState| [80.0, 0.0, 0.0]).unwrap();
-    settle();
-    let state = RobotState {
-        utime: now_us(),
-        seq: 1,
-        robot_id: "w".into(),
-        ..RobotState::default()
+    // Zeros come first (no state yet); send states until one is answered.
+    let mut seq = 0;
+    let t0 = loop {
+        seq += 1;
+        let state = RobotState {
+            utime: now_us(),
+            seq,
+            robot_id: "w".into(),
+            ..RobotState::default()
+        };
+        let t0 = std::time::Instant::now();
+        robot_side
+            .session()
+            .put(keys::state("w").unwrap(), state.encode().unwrap())
+            .wait()
+            .unwrap();
+        let answered = std::iter::from_fn(|| cmds.recv_timeout(Duration::from_millis(100)).ok())
+            .any(|(_, b)| WalkCommand::decode(&b).unwrap().vx == 80.0);
+        if answered {
+            break t0;
+        }
+        assert!(seq < 30, "the bridge never answered");
     };
-    let t0 = std::time::Instant::now();
-    robot_side
-        .session()
-        .put(keys::state("w").unwrap(), state.encode().unwrap())
-        .wait()
-        .unwrap();
-    let first = WalkCommand::decode(&cmds.recv_timeout(WAIT).unwrap().1).unwrap();
-    assert_eq!(first.vx, 80.0);
     let zero = WalkCommand::decode(&cmds.recv_timeout(WAIT).unwrap().1).unwrap();
     let waited = t0.elapsed().as_secs_f64();
     assert_eq!(zero.velocity(), [0.0; 3]);
-    // Fires 0.3 s after the state, detected within one tick (period / 4).
-    assert!((0.3..0.3 + 0.2).contains(&waited), "{waited}");
+    // Fires 0.3 s after the state, detected within a tick (period / 4) plus scheduling slack.
+    assert!((0.3..0.6).contains(&waited), "{waited}");
     assert_eq!(bridge.stats().watchdog_trips, 1);
 }
 

@@ -20,6 +20,7 @@ pub struct ControllerModel {
 fn real_in(name: &str, vr: fmi2::RealRef, unit: &str, description: &str) -> Variable {
     Variable::real(name, vr.0)
         .input()
+        .variability(Variability::Discrete)
         .unit(unit)
         .description(description)
 }

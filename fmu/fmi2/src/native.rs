@@ -183,6 +183,21 @@ impl<M: Model> NativeInstance<M> {
 }
 
 impl<M: Model> Slave for NativeInstance<M> {
+    fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), CallError> {
+        NativeInstance::setup_experiment(self, start, stop)
+    }
+    fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
+        NativeInstance::enter_initialization_mode(self)
+    }
+    fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
+        NativeInstance::exit_initialization_mode(self)
+    }
+    fn terminate(&mut self) -> Result<(), CallError> {
+        NativeInstance::terminate(self)
+    }
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+        NativeInstance::set_string(self, vrs, values)
+    }
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         self.check_len(Call::SetReal, vrs.len(), values.len())?;
         let s = self.glue.set_reals(vrs, values);

@@ -12,8 +12,19 @@ pub enum StepOutcome {
     Discarded,
 }
 
-/// An initialized co-simulation slave, addressed by value reference.
+/// A co-simulation slave, addressed by value reference: the lifecycle a master drives, then
+/// get, set and step.
 pub trait Slave {
+    /// `fmi2SetupExperiment` without a tolerance.
+    fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), CallError>;
+    /// `fmi2EnterInitializationMode`.
+    fn enter_initialization_mode(&mut self) -> Result<(), CallError>;
+    /// `fmi2ExitInitializationMode`.
+    fn exit_initialization_mode(&mut self) -> Result<(), CallError>;
+    /// `fmi2Terminate`.
+    fn terminate(&mut self) -> Result<(), CallError>;
+    /// `fmi2SetString`.
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError>;
     /// `fmi2SetReal`.
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError>;
     /// `fmi2GetReal`.

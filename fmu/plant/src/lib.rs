@@ -46,6 +46,7 @@
 mod ball;
 mod config;
 mod field;
+pub mod fmu;
 mod metrics;
 mod observe;
 mod params;
@@ -56,6 +57,7 @@ mod walk;
 
 pub use ball::{push, Ball, Push};
 pub use config::{ConfigError, PlantConfig, TaskConfig};
+pub use fmu::PlantModel;
 pub use field::{heading_deg, unit_deg, wrap_deg, BallPath, FieldParams};
 pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics};
 pub use observe::{pose_for, Observation};

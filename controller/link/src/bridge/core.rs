@@ -3,7 +3,7 @@ use crate::lcm::{LcmError, LcmMessage};
 use crate::{RobotState, WalkCommand};
 
 /// Counters of a bridge, all since it started.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub struct BridgeStats {
     /// State payloads received (all, good or bad).
     pub received: u64,
@@ -197,6 +197,12 @@ impl<P: CommandPolicy> BridgeCore<P> {
         Tick::Idle
     }
 
+    /// A zero command, counted like the others: for a bridge that stops on purpose and
+    /// leaves the robot standing rather than walking on until its own timeout.
+    pub fn zero_command(&mut self, now_us: i64) -> WalkCommand {
+        self.command([0.0; 3], now_us)
+    }
+
     fn command(&mut self, v: [f64; 3], now_us: i64) -> WalkCommand {
         self.stats.commands += 1;
         let seq = self.next_seq;
@@ -226,6 +232,12 @@ impl<P: CommandPolicy> BridgeCore<P> {
             Some("psi")
         } else if !coord(s.odometry[0]) || !coord(s.odometry[1]) || !s.odometry[2].is_finite() {
             Some("odometry")
+        } else if !s.velocity.iter().all(|v| v.is_finite()) {
+            Some("velocity")
+        } else if !s.reward.iter().all(|r| r.is_finite()) {
+            Some("reward")
+        } else if s.episode < 0 {
+            Some("episode")
         } else {
             None
         }
@@ -251,6 +263,7 @@ mod tests {
             psi: 1500.0,
             ball_seen: true,
             odometry: [0.0; 3],
+            ..RobotState::default()
         }
     }
 
@@ -373,13 +386,16 @@ mod tests {
     fn nan_and_out_of_range_states_are_rejected() {
         let mut c = core();
         type Spoil = fn(&mut RobotState);
-        let cases: [(Spoil, &str); 6] = [
+        let cases: [(Spoil, &str); 9] = [
             (|s| s.rho = f64::NAN, "rho"),
             (|s| s.rho = -1.0, "rho"),
             (|s| s.gamma = 181.0, "gamma"),
             (|s| s.phi = f64::INFINITY, "phi"),
             (|s| s.psi = 1e9, "psi"),
             (|s| s.odometry[2] = f64::NAN, "odometry"),
+            (|s| s.velocity[1] = f64::INFINITY, "velocity"),
+            (|s| s.reward[2] = f64::NAN, "reward"),
+            (|s| s.episode = -1, "episode"),
         ];
         for (i, (spoil, member)) in cases.iter().enumerate() {
             let mut s = state(i as i64, T0);
@@ -389,7 +405,7 @@ mod tests {
                 Decision::Drop(DropReason::Invalid(member))
             );
         }
-        assert_eq!(c.stats().invalid, 6);
+        assert_eq!(c.stats().invalid, 9);
         assert_eq!(c.stats().accepted, 0);
         let mut other = state(100, T0);
         other.robot_id = "other".into();

@@ -110,6 +110,7 @@ fn lock(core: &Mutex<Core>) -> MutexGuard<'_, Core> {
 /// everything.
 pub struct Bridge {
     core: Arc<Mutex<Core>>,
+    outputs: Arc<Outputs>,
     running: Arc<AtomicBool>,
     ticker: Option<JoinHandle<()>>,
     _subscriber: zenoh::pubsub::Subscriber<()>,
@@ -160,14 +161,21 @@ impl Bridge {
             now_us(),
         )));
         let state_key = keys::state(&config.robot)?;
+        let running = Arc::new(AtomicBool::new(true));
         let subscriber = {
             let core = Arc::clone(&core);
             let outputs = Arc::clone(&outputs);
+            let running = Arc::clone(&running);
             s.declare_subscriber(state_key.clone())
                 .callback(move |sample| {
                     let bytes = sample.payload().to_bytes();
-                    let decision = lock(&core).on_payload(&bytes, now_us());
-                    match decision {
+                    // The lock is held through the send, and `running` read under it, so
+                    // that nothing is published after `stop_with_zero`'s last zero.
+                    let mut core = lock(&core);
+                    if !running.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    match core.on_payload(&bytes, now_us()) {
                         Decision::Command(cmd) => outputs.send(&cmd),
                         Decision::Drop(DropReason::Malformed(e)) => {
                             eprintln!("naodrl-link bridge: malformed state dropped: {e}");
@@ -184,9 +192,9 @@ impl Bridge {
             .declare_token(token_key.clone())
             .wait()
             .map_err(LinkError::zenoh(format!("declare token {token_key}")))?;
-        let running = Arc::new(AtomicBool::new(true));
         let ticker = {
             let core = Arc::clone(&core);
+            let outputs = Arc::clone(&outputs);
             let running = Arc::clone(&running);
             let robot = config.robot.clone();
             let tick = Duration::from_secs_f64((config.params.period_s / 4.0).clamp(1e-3, 1.0));
@@ -217,6 +225,7 @@ impl Bridge {
         };
         Ok(Self {
             core,
+            outputs,
             running,
             ticker: Some(ticker),
             _subscriber: subscriber,
@@ -232,6 +241,17 @@ impl Bridge {
     /// Stops the timer and undeclares the subscriber, publishers and token.
     pub fn stop(mut self) {
         self.halt();
+    }
+
+    /// Stops the timer, publishes one last zero command (a bridge that exits on purpose
+    /// leaves the robot standing at once, not after the robot's own timeout), and returns
+    /// the final counters. Dropping the bridge then undeclares everything.
+    pub fn stop_with_zero(mut self) -> BridgeStats {
+        self.halt();
+        let mut core = lock(&self.core);
+        let cmd = core.zero_command(now_us());
+        self.outputs.send(&cmd);
+        core.stats()
     }
 
     fn halt(&mut self) {

@@ -2,7 +2,8 @@ use crate::lcm::fingerprint::{fingerprint, Member};
 use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
 
 /// `naodrl.episode_summary_t`: the end of one episode.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct EpisodeSummary {
     /// Time stamp, us since the Unix epoch.
     pub utime: i64,

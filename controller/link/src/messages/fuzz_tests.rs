@@ -92,10 +92,10 @@ fn same_bytes<M: LcmMessage>(m: &M) -> bool {
 
 proptest! {
     #[test]
-    fn robot_state_roundtrips(utime: i64, seq: i64, id in text(), v: [f64; 4], seen: bool, odo: [f64; 3]) {
-        let m = RobotState { utime, seq, robot_id: id, rho: v[0], gamma: v[1], phi: v[2], psi: v[3], ball_seen: seen, odometry: odo };
+    fn robot_state_roundtrips(utime: i64, seq: i64, id in text(), v: [f64; 4], seen: bool, odo: [f64; 3], vel: [f64; 3], episode: i64, done: bool, reward: [f64; 3]) {
+        let m = RobotState { utime, seq, robot_id: id, rho: v[0], gamma: v[1], phi: v[2], psi: v[3], ball_seen: seen, odometry: odo, velocity: vel, episode, done, reward };
         prop_assert!(same_bytes(&m));
-        if v.iter().chain(odo.iter()).all(|x| !x.is_nan()) {
+        if v.iter().chain(odo.iter()).chain(vel.iter()).chain(reward.iter()).all(|x| !x.is_nan()) {
             prop_assert_eq!(RobotState::decode(&m.encode().unwrap()).unwrap(), m);
         }
     }

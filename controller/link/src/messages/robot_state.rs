@@ -2,7 +2,8 @@ use crate::lcm::fingerprint::{fingerprint, Dim, Member};
 use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
 
 /// `naodrl.robot_state_t`: what the robot perceives, once per control period.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RobotState {
     /// Time stamp, us since the Unix epoch.
     pub utime: i64,
@@ -22,6 +23,15 @@ pub struct RobotState {
     pub ball_seen: bool,
     /// Odometry: x mm, y mm, theta deg.
     pub odometry: [f64; 3],
+    /// Executed body velocity: vx mm/s, vy mm/s, vtheta deg/s (zero once the robot stopped).
+    pub velocity: [f64; 3],
+    /// Episode index on the robot side (0 first), so that a bridge that lost the terminal
+    /// state still sees the episode boundary.
+    pub episode: i64,
+    /// Terminal state: the next period starts episode `episode + 1` (contract's protocol).
+    pub done: bool,
+    /// The task's reward per agent for the last period, so that a bridge can learn online.
+    pub reward: [f64; 3],
 }
 
 impl RobotState {
@@ -36,6 +46,10 @@ impl RobotState {
         Member::scalar("psi", "double"),
         Member::scalar("ball_seen", "boolean"),
         Member::array("odometry", "double", &[Dim::Const("3")]),
+        Member::array("velocity", "double", &[Dim::Const("3")]),
+        Member::scalar("episode", "int64_t"),
+        Member::scalar("done", "boolean"),
+        Member::array("reward", "double", &[Dim::Const("3")]),
     ];
 
     /// The observation `[rho, gamma, phi, psi]` (mm, deg, deg, mm).
@@ -58,6 +72,10 @@ impl LcmMessage for RobotState {
         w.put_f64(self.psi);
         w.put_bool(self.ball_seen);
         w.put_f64s(&self.odometry);
+        w.put_f64s(&self.velocity);
+        w.put_i64(self.episode);
+        w.put_bool(self.done);
+        w.put_f64s(&self.reward);
         Ok(())
     }
 
@@ -72,6 +90,10 @@ impl LcmMessage for RobotState {
             psi: r.get_f64()?,
             ball_seen: r.get_bool()?,
             odometry: r.get_f64_array()?,
+            velocity: r.get_f64_array()?,
+            episode: r.get_i64()?,
+            done: r.get_bool()?,
+            reward: r.get_f64_array()?,
         })
     }
 }

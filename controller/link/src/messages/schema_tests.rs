@@ -215,6 +215,10 @@ pub(crate) fn sample_state() -> RobotState {
         psi: 1500.0,
         ball_seen: true,
         odometry: [10.0, -20.0, 45.0],
+        velocity: [80.0, -5.5, 12.0],
+        episode: 7,
+        done: true,
+        reward: [-0.5, 0.25, 50.0],
     }
 }
 
@@ -278,6 +282,10 @@ fn robot_state_matches_its_lcm_file() {
             ("psi", f(m.psi)),
             ("ball_seen", Value::Bool(m.ball_seen)),
             ("odometry", fs(&m.odometry)),
+            ("velocity", fs(&m.velocity)),
+            ("episode", Value::I64(m.episode)),
+            ("done", Value::Bool(m.done)),
+            ("reward", fs(&m.reward)),
         ],
     );
 }

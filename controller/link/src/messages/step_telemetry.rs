@@ -3,7 +3,8 @@ use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
 
 /// `naodrl.step_telemetry_t`: one learning step. The `n_*` length members of the `.lcm`
 /// definition are the lengths of the vectors here.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StepTelemetry {
     /// Time stamp, us since the Unix epoch.
     pub utime: i64,

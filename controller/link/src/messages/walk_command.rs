@@ -2,7 +2,8 @@ use crate::lcm::fingerprint::{fingerprint, Member};
 use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
 
 /// `naodrl.walk_command_t`: a walk velocity command with a time to live.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct WalkCommand {
     /// Time stamp, us since the Unix epoch.
     pub utime: i64,

@@ -437,6 +437,21 @@ impl Drop for Instance<'_> {
 }
 
 impl Slave for Instance<'_> {
+    fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), CallError> {
+        Instance::setup_experiment(self, None, start, stop)
+    }
+    fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
+        Instance::enter_initialization_mode(self)
+    }
+    fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
+        Instance::exit_initialization_mode(self)
+    }
+    fn terminate(&mut self) -> Result<(), CallError> {
+        Instance::terminate(self)
+    }
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+        Instance::set_string(self, vrs, values)
+    }
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         let api = self.fmu.api;

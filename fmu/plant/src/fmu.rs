@@ -1,0 +1,333 @@
+//! `NaoPlant`: the [`Plant`] behind the FMI 2.0 glue of [`fmi2`]. One communication step is
+//! one control period; the step size must equal the walk period (0.2 s by default).
+
+use fmi2::{
+    BooleanRef, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef,
+    StepError, StringRef, Values, Variability, Variable,
+};
+
+use crate::{Plant, PlantConfig, TaskConfig, WorldView};
+use crate::{DribblingParams, KickingParams, MountainCarParams};
+
+/// Value references of the plant's variables.
+pub mod vr {
+    use super::*;
+    /// Input: forward speed command (mm/s); fx for the mountain car.
+    pub const VX: RealRef = RealRef(0);
+    /// Input: sideways speed command (mm/s); fy for the mountain car.
+    pub const VY: RealRef = RealRef(1);
+    /// Input: turn rate command (deg/s).
+    pub const VTHETA: RealRef = RealRef(2);
+    /// Outputs: the observation rho, gamma, phi, psi (x, xdot, y, ydot for the mountain car).
+    pub const OBS: [RealRef; 4] = [RealRef(3), RealRef(4), RealRef(5), RealRef(6)];
+    /// Outputs: rewards of the vx, vy and vtheta agents.
+    pub const REWARDS: [RealRef; 3] = [RealRef(7), RealRef(8), RealRef(9)];
+    /// Output: time within the episode (s).
+    pub const EPISODE_TIME: RealRef = RealRef(10);
+    /// Output: mean return of the last finished episode.
+    pub const EPISODE_RETURN: RealRef = RealRef(11);
+    /// Output: %S_Fmax of the last finished dribbling episode.
+    pub const SPEED_PCT: RealRef = RealRef(12);
+    /// Output: %T_FS of the last finished dribbling episode.
+    pub const FAULT_PCT: RealRef = RealRef(13);
+    /// Output: fitness F of the last finished dribbling episode.
+    pub const FITNESS: RealRef = RealRef(14);
+    /// Outputs: robot pose x, y (mm), theta (deg); x, y positions for the mountain car.
+    pub const ROBOT: [RealRef; 3] = [RealRef(15), RealRef(16), RealRef(17)];
+    /// Outputs: ball position x, y (mm).
+    pub const BALL: [RealRef; 2] = [RealRef(18), RealRef(19)];
+    /// Parameter: the authors' NOISE level (negative: the task's default).
+    pub const NOISE: RealRef = RealRef(20);
+    /// Parameter: ball rolling deceleration (negative: the task's default).
+    pub const BALL_DECEL: RealRef = RealRef(21);
+    /// Parameter: push radius (negative: the task's default).
+    pub const PUSH_RADIUS: RealRef = RealRef(22);
+    /// Parameter: K of Eq. 2.
+    pub const K: RealRef = RealRef(23);
+    /// Parameter: psi0 of Eq. 2.
+    pub const PSI0: RealRef = RealRef(24);
+    /// Parameter: alpha0 of Eq. 2.
+    pub const ALPHA0: RealRef = RealRef(25);
+
+    /// Output: episodes finished.
+    pub const EPISODE: IntegerRef = IntegerRef(0);
+    /// Output: steps of the last finished episode.
+    pub const EPISODE_STEPS: IntegerRef = IntegerRef(1);
+    /// Output: end cause code of the last finished episode (see `EndCause`).
+    pub const END_CAUSE: IntegerRef = IntegerRef(2);
+    /// Parameter: seed.
+    pub const SEED: IntegerRef = IntegerRef(3);
+
+    /// Output: the episode ended at this step.
+    pub const DONE: BooleanRef = BooleanRef(0);
+    /// Output: the last finished kicking episode scored.
+    pub const GOAL: BooleanRef = BooleanRef(1);
+    /// Parameter: hold the velocity per 0.25 s walk step.
+    pub const HOLD_WALK_STEP: BooleanRef = BooleanRef(2);
+    /// Parameter: B-Human's perception noise.
+    pub const BHUMAN_PERCEPTION: BooleanRef = BooleanRef(3);
+    /// Parameter: one control period of latency.
+    pub const LATENCY: BooleanRef = BooleanRef(4);
+
+    /// Parameter: task.
+    pub const TASK: StringRef = StringRef(0);
+    /// Parameter: a whole plant configuration as TOML.
+    pub const CONFIG: StringRef = StringRef(1);
+}
+use vr::*;
+
+/// The `NaoPlant` FMU model.
+pub struct PlantModel {
+    plant: Plant,
+}
+
+fn out(name: &str, h: RealRef, unit: &str, description: &str) -> Variable {
+    Variable::real(name, h.0)
+        .output()
+        .variability(Variability::Discrete)
+        .unit(unit)
+        .description(description)
+}
+
+fn param(name: &str, h: RealRef, start: f64, unit: &str, description: &str) -> Variable {
+    Variable::real(name, h.0)
+        .parameter()
+        .start(start)
+        .unit(unit)
+        .description(description)
+}
+
+fn flag(name: &str, h: BooleanRef, description: &str) -> Variable {
+    Variable::boolean(name, h.0)
+        .parameter()
+        .start(false)
+        .description(description)
+}
+
+/// The configuration the parameters in `v` describe.
+fn read_config(v: &Values) -> Result<PlantConfig, String> {
+    let toml_text = v.string(CONFIG);
+    let mut config: PlantConfig = if toml_text.trim().is_empty() {
+        PlantConfig::default()
+    } else {
+        toml::from_str(toml_text).map_err(|e| format!("parameter config: {e}"))?
+    };
+    let task = v.string(TASK);
+    config.task = match (task, config.task) {
+        ("kicking", t @ TaskConfig::Kicking(_)) => t,
+        ("kicking", _) => TaskConfig::Kicking(KickingParams::default()),
+        ("dribbling", t @ TaskConfig::Dribbling(_)) => t,
+        ("dribbling", _) => TaskConfig::Dribbling(DribblingParams::default()),
+        ("mountain-car-3d", t @ TaskConfig::MountainCar3d(_)) => t,
+        ("mountain-car-3d", _) => TaskConfig::MountainCar3d(MountainCarParams::default()),
+        _ => {
+            return Err(format!(
+                "task \"{task}\" is not one of kicking, dribbling, mountain-car-3d"
+            ))
+        }
+    };
+    let set = |target: &mut f64, h: RealRef| {
+        let x = v.real(h);
+        if x >= 0.0 {
+            *target = x;
+        }
+    };
+    match &mut config.task {
+        TaskConfig::Kicking(k) => {
+            set(&mut k.soccer.noise, NOISE);
+            set(&mut k.soccer.ball_decel, BALL_DECEL);
+            set(&mut k.soccer.push_radius, PUSH_RADIUS);
+            k.k = v.real(K);
+            k.psi0 = v.real(PSI0);
+            k.alpha0 = v.real(ALPHA0);
+        }
+        TaskConfig::Dribbling(d) => {
+            set(&mut d.soccer.noise, NOISE);
+            set(&mut d.soccer.ball_decel, BALL_DECEL);
+            set(&mut d.soccer.push_radius, PUSH_RADIUS);
+        }
+        TaskConfig::MountainCar3d(_) => {}
+    }
+    let r = &mut config.realism;
+    r.hold_walk_step |= v.boolean(HOLD_WALK_STEP);
+    r.bhuman_perception |= v.boolean(BHUMAN_PERCEPTION);
+    r.latency |= v.boolean(LATENCY);
+    Ok(config)
+}
+
+impl PlantModel {
+    fn write_outputs(&self, v: &mut Values) {
+        let o = self.plant.output();
+        for (h, x) in OBS.iter().zip(o.obs) {
+            v.set_real(*h, x);
+        }
+        for (h, x) in REWARDS.iter().zip(o.rewards) {
+            v.set_real(*h, x);
+        }
+        v.set_boolean(DONE, o.done);
+        v.set_real(EPISODE_TIME, o.time);
+        v.set_integer(EPISODE, self.plant.episode().min(i32::MAX as u64) as i32);
+        match self.plant.world() {
+            WorldView::Soccer { robot, ball, .. } => {
+                v.set_real(ROBOT[0], robot.translation.x);
+                v.set_real(ROBOT[1], robot.translation.y);
+                v.set_real(ROBOT[2], robot.rotation.angle().to_degrees());
+                v.set_real(BALL[0], ball.x);
+                v.set_real(BALL[1], ball.y);
+            }
+            WorldView::MountainCar { position, .. } => {
+                v.set_real(ROBOT[0], position[0]);
+                v.set_real(ROBOT[1], position[1]);
+            }
+        }
+        if let Some(m) = self.plant.last_metrics() {
+            v.set_integer(EPISODE_STEPS, m.steps.min(i32::MAX as u64) as i32);
+            v.set_integer(END_CAUSE, m.end.code() as i32);
+            v.set_real(EPISODE_RETURN, m.mean_return);
+            v.set_boolean(GOAL, m.goal);
+            if let Some(d) = m.dribbling {
+                v.set_real(SPEED_PCT, d.s_fmax_pct);
+                v.set_real(FAULT_PCT, d.t_fs_pct);
+                v.set_real(FITNESS, d.fitness);
+            }
+        }
+    }
+}
+
+impl Model for PlantModel {
+    fn info() -> ModelInfo {
+        ModelInfo {
+            name: "NaoPlant".into(),
+            identifier: "NaoPlant".into(),
+            guid: "{0f7d4b2e-6a35-4e8c-b1d9-3c58e2a7f604}".into(),
+            description: "2D kinematic NAO walk and ball: inwalk-kicking, ball-dribbling, and \
+                          the 3D mountain car"
+                .into(),
+            author: "naodrl".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            generation_tool: "naodrl".into(),
+            default_experiment: Some(DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 60.0,
+                step_size: 0.2,
+            }),
+        }
+    }
+
+    fn variables() -> Vec<Variable> {
+        let input = |name, h: RealRef, unit, d| {
+            Variable::real(name, h.0)
+                .input()
+                .variability(Variability::Discrete)
+                .unit(unit)
+                .description(d)
+        };
+        let mut vars = vec![
+            input("vx", VX, "mm/s", "forward speed command (mountain car: fx in [-1, 1])"),
+            input("vy", VY, "mm/s", "sideways speed command (mountain car: fy in [-1, 1])"),
+            input("vtheta", VTHETA, "deg/s", "turn rate command"),
+        ];
+        let obs = [
+            ("rho", "mm", "robot-ball distance (mountain car: x)"),
+            ("gamma", "deg", "ball bearing in the robot frame (mountain car: xdot)"),
+            ("phi", "deg", "robot-ball-target angle, 0 when aligned (mountain car: y)"),
+            ("psi", "mm", "ball-target distance (mountain car: ydot)"),
+        ];
+        for (h, (name, unit, d)) in OBS.iter().zip(obs) {
+            vars.push(out(name, *h, unit, d));
+        }
+        for (h, name) in REWARDS.iter().zip(["reward_x", "reward_y", "reward_theta"]) {
+            vars.push(out(name, *h, "1", "reward of this step (Eq. 2 kicking, Eq. 6 dribbling)"));
+        }
+        vars.extend([
+            out("episode_time", EPISODE_TIME, "s", "time within the episode"),
+            out("episode_return", EPISODE_RETURN, "1", "mean return of the last finished episode"),
+            out("speed_pct", SPEED_PCT, "1", "%S_Fmax of the last finished dribbling episode"),
+            out("fault_pct", FAULT_PCT, "1", "%T_FS of the last finished dribbling episode"),
+            out("fitness", FITNESS, "1", "fitness F of the last finished dribbling episode"),
+            out("robot_x", ROBOT[0], "mm", "robot x in the field frame (mountain car: x)"),
+            out("robot_y", ROBOT[1], "mm", "robot y in the field frame (mountain car: y)"),
+            out("robot_theta", ROBOT[2], "deg", "robot heading"),
+            out("ball_x", BALL[0], "mm", "ball x in the field frame"),
+            out("ball_y", BALL[1], "mm", "ball y in the field frame"),
+            Variable::boolean("done", DONE.0)
+                .output()
+                .description("the episode ended at this step; the next step starts a new one"),
+            Variable::boolean("goal", GOAL.0)
+                .output()
+                .description("the last finished kicking episode scored"),
+            Variable::integer("episode", EPISODE.0)
+                .output()
+                .description("episodes finished"),
+            Variable::integer("episode_steps", EPISODE_STEPS.0)
+                .output()
+                .description("steps of the last finished episode"),
+            Variable::integer("end_cause", END_CAUSE.0).output().description(
+                "why the last episode ended: 0 running, 1 goal, 2 wide, 3 stopped, 4 robot out, \
+                 5 ball out, 6 gamma limit, 7 phi limit, 8 timeout, 9 target reached, \
+                 10 both at goal, 11 step limit",
+            ),
+            Variable::string("task", TASK.0)
+                .parameter()
+                .start("kicking")
+                .description("kicking, dribbling or mountain-car-3d"),
+            Variable::integer("seed", SEED.0)
+                .parameter()
+                .start(1)
+                .description("seed of the plant's random generator"),
+            param("noise", NOISE, -1.0, "1", "the authors' NOISE level; negative: the task's (kicking 0.01, dribbling 0.1)")
+                .min(-1.0),
+            param("ball_decel", BALL_DECEL, -1.0, "mm/s2", "ball rolling deceleration; negative: the task's (750 kicking, 150 dribbling)")
+                .min(-1.0),
+            param("push_radius", PUSH_RADIUS, -1.0, "mm", "push distance; negative: the task's (50 kicking, 30 dribbling)")
+                .min(-1.0),
+            param("k", K, KickingParams::default().k, "1", "K of Eq. 2: reward of a perfect kick").min(0.0),
+            param("psi0", PSI0, KickingParams::default().psi0, "mm", "psi0 of Eq. 2").min(1e-9),
+            param("alpha0", ALPHA0, KickingParams::default().alpha0, "deg", "alpha0 of Eq. 2").min(1e-9),
+            flag("hold_walk_step", HOLD_WALK_STEP, "hold the velocity per 0.25 s walk step"),
+            flag("bhuman_perception", BHUMAN_PERCEPTION, "B-Human's bearing and distance noise"),
+            flag("latency", LATENCY, "one control period of command latency"),
+            Variable::string("config", CONFIG.0).parameter().description(
+                "a whole nao_plant PlantConfig as TOML; the parameters above override it",
+            ),
+        ]);
+        vars
+    }
+
+    fn new(values: &mut Values, _env: &Environment) -> Result<Self, String> {
+        let config = read_config(values)?;
+        let seed = values.integer(SEED) as u32 as u64;
+        let plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
+        let model = PlantModel { plant };
+        model.write_outputs(values);
+        Ok(model)
+    }
+
+    fn do_step(&mut self, v: &mut Values, _time: f64, step: f64) -> Result<(), StepError> {
+        let period = self.plant.control_period();
+        if (step - period).abs() > 1e-9 * period.max(1.0) {
+            return Err(StepError::Fail(format!(
+                "communication step size {step} s differs from the control period {period} s"
+            )));
+        }
+        let n = self.plant.n_actions();
+        let action = [v.real(VX), v.real(VY), v.real(VTHETA)];
+        self.plant.step(&action[..n]);
+        self.write_outputs(v);
+        Ok(())
+    }
+
+    const CAN_SAVE: bool = true;
+
+    fn save(&self) -> Result<Vec<u8>, String> {
+        Ok(self.plant.snapshot())
+    }
+
+    fn load(values: &Values, _env: &Environment, bytes: &[u8]) -> Result<Self, String> {
+        let config = read_config(values)?;
+        let seed = values.integer(SEED) as u32 as u64;
+        let mut plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
+        plant.restore(bytes).map_err(|e| format!("FMU state: {e}"))?;
+        Ok(PlantModel { plant })
+    }
+}

@@ -1,0 +1,65 @@
+//! `naodrl pack`: the two FMUs, from the models' own variable tables and the cdylibs cargo
+//! built beside this binary.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use drl_controller::ControllerModel;
+use fmi2::package::{write_fmu, Resource};
+use fmi2::{model_description, Model};
+use nao_plant::PlantModel;
+
+/// Where the cdylibs are: `$NAODRL_LIB_DIR`, else the directory of this executable or its
+/// parent (cargo puts test binaries one level down, in `deps/`).
+fn library_dirs() -> Vec<PathBuf> {
+    let mut dirs = Vec::new();
+    if let Some(dir) = std::env::var_os("NAODRL_LIB_DIR") {
+        dirs.push(PathBuf::from(dir));
+    }
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(dir) = exe.parent() {
+            dirs.push(dir.to_path_buf());
+            if let Some(up) = dir.parent() {
+                dirs.push(up.to_path_buf());
+            }
+        }
+    }
+    dirs
+}
+
+/// The built shared library of a model.
+pub fn find_library(identifier: &str) -> anyhow::Result<PathBuf> {
+    let file = format!("lib{identifier}.so");
+    let dirs = library_dirs();
+    for dir in &dirs {
+        let path = dir.join(&file);
+        if path.is_file() {
+            return Ok(path);
+        }
+    }
+    bail!(
+        "{file} is not built (looked in {}); build it with `cargo build --release --workspace`",
+        dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+    )
+}
+
+fn pack_one<M: Model>(out: &Path, resources: &[(&str, Resource<'_>)]) -> anyhow::Result<PathBuf> {
+    let id = M::info().identifier;
+    let xml = model_description::<M>().with_context(|| format!("{id}: variable table"))?;
+    let path = out.join(format!("{id}.fmu"));
+    write_fmu(&path, &xml, &find_library(&id)?, &id, resources)
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}
+
+/// Writes `out/DrlController.fmu` and `out/NaoPlant.fmu`.
+pub fn pack(out: &Path) -> anyhow::Result<[PathBuf; 2]> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let scenario = include_bytes!("../../scenarios/kicking-2d.toml");
+    let controller = pack_one::<ControllerModel>(
+        out,
+        &[("kicking-2d.toml", Resource::Bytes(scenario))],
+    )?;
+    let plant = pack_one::<PlantModel>(out, &[])?;
+    Ok([controller, plant])
+}

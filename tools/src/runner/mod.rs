@@ -1,0 +1,272 @@
+//! The experiment runner: every (scheme, run) of a scenario as a job on a pool of threads, each
+//! a closed loop of the controller against the plant (natively or through the packed FMUs),
+//! checkpointed as it goes, then the reports of [`crate::report`].
+//!
+//! Files under the output directory:
+//! - `runs/<scheme>/run-<k>.csv`: a finished job's episodes (written atomically; `--resume`
+//!   skips jobs that have one);
+//! - `checkpoints/<scheme>-run-<k>.ckpt`: an unfinished job's last checkpoint;
+//! - `policies/<scheme>-run-<k>.policy`: the learned policy of each run;
+//! - `episodes.csv`, `curves.csv`, `summary.json`, `summary.md`, `learning-curves.png`.
+//!
+//! Seeds: run k of every scheme sees the same plant seed (common random numbers make the
+//! comparison between schemes sharper); the controller's seed depends on the run only.
+
+mod checkpoint;
+mod job;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::Context;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::cli::{RunArgs, Via};
+use crate::report::{self, EpisodeRecord, EpisodeWriter, PaperFigures, Summary};
+use crate::scenario::{Scenario, SchemeSpec};
+
+pub use job::{run_job, Job, JobOutcome};
+
+/// Everything a run of a scenario needs, after the command line has been applied.
+pub struct Plan {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Indices of the schemes to run, in scenario order.
+    pub schemes: Vec<usize>,
+    /// Runs per scheme.
+    pub runs: usize,
+    /// Episodes per run.
+    pub episodes: usize,
+    /// Base seed.
+    pub seed: u64,
+    /// Native or FMU.
+    pub via: Via,
+    /// Worker threads.
+    pub jobs: usize,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Continue from what the output directory holds.
+    pub resume: bool,
+    /// Episodes between checkpoints (0: none).
+    pub checkpoint_every: usize,
+    /// Zenoh telemetry, when on.
+    pub telemetry: Option<job::Telemetry>,
+    /// Progress bars on stderr.
+    pub progress: bool,
+}
+
+/// `naodrl run`.
+pub fn run_command(args: &RunArgs) -> anyhow::Result<Summary> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let selected: Vec<usize> = {
+        let chosen = scenario.select(&args.schemes)?;
+        scenario
+            .schemes
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| chosen.iter().any(|c| c.name == s.name))
+            .map(|(i, _)| i)
+            .collect()
+    };
+    let telemetry = if args.telemetry {
+        Some(job::Telemetry::open(
+            args.zenoh_config.as_deref(),
+            args.telemetry_decimation,
+        )?)
+    } else {
+        None
+    };
+    let plan = Plan {
+        runs: args.runs.unwrap_or(scenario.runs),
+        episodes: args.episodes.unwrap_or(scenario.episodes),
+        seed: args.seed.unwrap_or(scenario.seed),
+        scenario,
+        schemes: selected,
+        via: args.via,
+        jobs: args.jobs.unwrap_or_else(default_jobs),
+        out: args.out.clone(),
+        resume: args.resume,
+        checkpoint_every: args.checkpoint_every,
+        telemetry,
+        progress: !args.quiet,
+    };
+    let summary = run(&plan)?;
+    eprintln!("{}", report::summary_markdown(&summary, &paper_figures(&plan)));
+    Ok(summary)
+}
+
+/// All cores.
+pub fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn paper_figures(plan: &Plan) -> BTreeMap<String, PaperFigures> {
+    plan.schemes
+        .iter()
+        .map(|&i| {
+            let s = &plan.scenario.schemes[i];
+            (s.name.clone(), s.paper.clone())
+        })
+        .collect()
+}
+
+/// The finished episodes file of a job.
+pub fn run_file(out: &Path, scheme: &str, run: usize) -> PathBuf {
+    out.join("runs").join(scheme).join(format!("run-{run}.csv"))
+}
+
+/// Runs a plan and writes its reports.
+pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
+    std::fs::create_dir_all(&plan.out)
+        .with_context(|| format!("creating {}", plan.out.display()))?;
+    let fmu_dir = match plan.via {
+        Via::Fmu => {
+            let dir = plan.out.join("fmus");
+            crate::pack::pack(&dir)?;
+            Some(dir)
+        }
+        Via::Native => None,
+    };
+    let jobs: Vec<Job> = plan
+        .schemes
+        .iter()
+        .flat_map(|&i| {
+            (0..plan.runs).map(move |run| Job {
+                scheme: i,
+                run,
+            })
+        })
+        .collect();
+    let bars = Bars::new(plan);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<anyhow::Result<JobOutcome>>>> =
+        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let ctx = job::Context {
+        plan,
+        fmu_dir: fmu_dir.as_deref(),
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..plan.jobs.clamp(1, jobs.len().max(1)) {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(job) = jobs.get(k) else { break };
+                let bar = &bars.per_scheme[&job.scheme];
+                let outcome = run_or_reuse(&ctx, job, bar);
+                results.lock().expect("no worker panics holding it")[k] = Some(outcome);
+            });
+        }
+    });
+    bars.finish();
+    let mut wall: BTreeMap<String, f64> = BTreeMap::new();
+    let mut records: Vec<EpisodeRecord> = Vec::new();
+    for (job, outcome) in jobs.iter().zip(results.into_inner().expect("workers joined")) {
+        let scheme = &plan.scenario.schemes[job.scheme];
+        let outcome = outcome
+            .expect("every job ran")
+            .with_context(|| format!("scheme {} run {}", scheme.name, job.run))?;
+        *wall.entry(scheme.name.clone()).or_default() += outcome.wall_s;
+        records.extend(outcome.records);
+    }
+    let mut writer = EpisodeWriter::create(&plan.out.join(report::EPISODES_CSV))?;
+    writer.write_all(&records)?;
+    let order: Vec<String> = plan
+        .schemes
+        .iter()
+        .map(|&i| plan.scenario.schemes[i].name.clone())
+        .collect();
+    report::write_reports(
+        &plan.out,
+        &plan.scenario.name,
+        &plan.scenario.metric,
+        plan.episodes,
+        &records,
+        &wall,
+        &paper_figures(plan),
+        &order,
+    )
+}
+
+/// A finished job's records from disk (on `--resume`), or the job run now.
+fn run_or_reuse(ctx: &job::Context, job: &Job, bar: &ProgressBar) -> anyhow::Result<JobOutcome> {
+    let scheme: &SchemeSpec = &ctx.plan.scenario.schemes[job.scheme];
+    let file = run_file(&ctx.plan.out, &scheme.name, job.run);
+    if ctx.plan.resume && file.exists() {
+        let records = report::read_episodes(&file)?;
+        if records.len() == ctx.plan.episodes {
+            bar.inc(records.len() as u64);
+            return Ok(JobOutcome {
+                records,
+                wall_s: 0.0,
+            });
+        }
+    }
+    let started = Instant::now();
+    let mut outcome = run_job(ctx, job, &|n| bar.inc(n))?;
+    outcome.wall_s = started.elapsed().as_secs_f64();
+    write_atomically(&file, |w| {
+        let mut writer = EpisodeWriter::new(w, true)?;
+        writer.write_all(&outcome.records)?;
+        Ok(())
+    })?;
+    Ok(outcome)
+}
+
+/// Writes `path` through a temporary file and a rename, so a kill leaves the old file or the
+/// new one, never half of one.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let tmp = path.with_extension("tmp");
+    let mut file =
+        std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    write(&mut file)?;
+    file.sync_all()?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}
+
+/// One progress bar per scheme, with an ETA.
+struct Bars {
+    multi: MultiProgress,
+    per_scheme: BTreeMap<usize, ProgressBar>,
+}
+
+impl Bars {
+    fn new(plan: &Plan) -> Bars {
+        let target = if plan.progress {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        };
+        let multi = MultiProgress::with_draw_target(target);
+        let style = ProgressStyle::with_template(
+            "{prefix:>14} [{bar:30}] {pos}/{len} episodes {per_sec} eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> ");
+        let per_scheme = plan
+            .schemes
+            .iter()
+            .map(|&i| {
+                let bar = multi.add(ProgressBar::new((plan.runs * plan.episodes) as u64));
+                bar.set_style(style.clone());
+                bar.set_prefix(plan.scenario.schemes[i].name.clone());
+                (i, bar)
+            })
+            .collect();
+        Bars { multi, per_scheme }
+    }
+
+    fn finish(&self) {
+        for bar in self.per_scheme.values() {
+            bar.finish();
+        }
+        let _ = self.multi.clear();
+    }
+}

@@ -1,0 +1,248 @@
+//! `naodrl simulate`: any FMI 2.0 co-simulation FMU alone, as fmpy's `simulate_fmu` does it:
+//! outputs sampled after initialization and after every step, communication points at
+//! `start + k h`, inputs from a CSV held from one row to the next (our models' inputs are
+//! discrete; a continuous Real input is interpolated linearly, as fmpy does).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context};
+use fmi2::{Fmu, Slave, VarType};
+
+use crate::master::{set_params, VarMap};
+use crate::scenario::Value;
+
+/// What `naodrl simulate` takes.
+#[derive(Debug, Clone)]
+pub struct SimulateArgs {
+    /// The FMU.
+    pub fmu: PathBuf,
+    /// Start time (s).
+    pub start_time: f64,
+    /// Stop time (s).
+    pub stop_time: f64,
+    /// Communication step (s).
+    pub step_size: f64,
+    /// Input CSV.
+    pub input: Option<PathBuf>,
+    /// NAME=VALUE start values.
+    pub set: Vec<String>,
+    /// Output CSV.
+    pub out: PathBuf,
+}
+
+/// One input column: its variable and samples.
+struct InputColumn {
+    vr: u32,
+    ty: VarType,
+    continuous: bool,
+    values: Vec<f64>,
+}
+
+/// An input table: times and columns.
+struct Inputs {
+    times: Vec<f64>,
+    columns: Vec<InputColumn>,
+}
+
+impl Inputs {
+    fn read(path: &Path, fmu: &Fmu) -> anyhow::Result<Inputs> {
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .from_path(path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let headers = reader.headers()?.clone();
+        if headers.get(0).map(str::trim) != Some("time") {
+            bail!("{}: the first column must be `time`", path.display());
+        }
+        let md = fmu.model_description();
+        let mut columns = Vec::new();
+        for name in headers.iter().skip(1) {
+            let name = name.trim();
+            let var = md
+                .variable(name)
+                .ok_or_else(|| anyhow!("{}: the FMU has no variable {name}", path.display()))?;
+            if var.causality != "input" {
+                bail!("{}: {name} is not an input (it is {})", path.display(), var.causality);
+            }
+            columns.push(InputColumn {
+                vr: var.value_reference,
+                ty: var.var_type().ok_or_else(|| anyhow!("{name} has no type"))?,
+                continuous: var.variability == "continuous",
+                values: Vec::new(),
+            });
+        }
+        let mut times = Vec::new();
+        for (row, record) in reader.records().enumerate() {
+            let record = record?;
+            let line = row + 2;
+            let cell = |i: usize| -> anyhow::Result<f64> {
+                let text = record.get(i).unwrap_or("").trim();
+                let x = match text {
+                    "true" => 1.0,
+                    "false" => 0.0,
+                    _ => text.parse::<f64>().map_err(|_| {
+                        anyhow!("{} line {line}: \"{text}\" is not a number", path.display())
+                    })?,
+                };
+                if !x.is_finite() {
+                    bail!("{} line {line}: {text} is not finite", path.display());
+                }
+                Ok(x)
+            };
+            let t = cell(0)?;
+            if times.last().is_some_and(|&prev| t < prev) {
+                bail!("{} line {line}: time goes backwards", path.display());
+            }
+            times.push(t);
+            for (i, column) in columns.iter_mut().enumerate() {
+                column.values.push(cell(i + 1)?);
+            }
+        }
+        if times.is_empty() {
+            bail!("{}: no rows", path.display());
+        }
+        Ok(Inputs { times, columns })
+    }
+
+    /// Sets every input to its value at `t`.
+    fn apply(&self, slave: &mut dyn Slave, t: f64) -> anyhow::Result<()> {
+        let eps = 1e-9 * t.abs().max(1.0);
+        let k = self.times.partition_point(|&ti| ti <= t + eps).saturating_sub(1);
+        for c in &self.columns {
+            let mut x = c.values[k];
+            if c.continuous && k + 1 < self.times.len() && t > self.times[k] {
+                let (t0, t1) = (self.times[k], self.times[k + 1]);
+                if t1 > t0 {
+                    x += (c.values[k + 1] - x) * (t - t0) / (t1 - t0);
+                }
+            }
+            match c.ty {
+                VarType::Real => slave.set_real(&[c.vr], &[x])?,
+                VarType::Integer => slave.set_integer(&[c.vr], &[x as i32])?,
+                VarType::Boolean => slave.set_boolean(&[c.vr], &[x != 0.0])?,
+                VarType::String => bail!("string inputs are not supported"),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Parses a NAME=VALUE start value against the FMU's variables.
+fn parse_set(spec: &str, vars: &VarMap) -> anyhow::Result<(String, Value)> {
+    let (name, text) = spec
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--set {spec}: expected NAME=VALUE"))?;
+    let (_, ty) = vars
+        .get(name)
+        .ok_or_else(|| anyhow!("--set {spec}: the FMU has no variable {name}"))?;
+    let bad = || anyhow!("--set {spec}: not a {}", ty.name());
+    let value = match ty {
+        VarType::Real => Value::Real(text.parse().map_err(|_| bad())?),
+        VarType::Integer => Value::Int(text.parse().map_err(|_| bad())?),
+        VarType::Boolean => Value::Bool(match text {
+            "true" | "1" => true,
+            "false" | "0" => false,
+            _ => return Err(bad()),
+        }),
+        VarType::String => Value::Text(text.to_owned()),
+    };
+    Ok((name.to_owned(), value))
+}
+
+/// `naodrl simulate`.
+pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
+    let h = args.step_size;
+    if !(h > 0.0 && h.is_finite() && args.stop_time >= args.start_time) {
+        bail!("need a positive step size and stop time >= start time");
+    }
+    let fmu = Fmu::load(&args.fmu)?;
+    let md = fmu.model_description();
+    let vars = VarMap::from_description(md);
+    let sets = args
+        .set
+        .iter()
+        .map(|s| parse_set(s, &vars))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let inputs = match &args.input {
+        Some(path) => Some(Inputs::read(path, &fmu)?),
+        None => None,
+    };
+    let outputs: Vec<(String, u32, VarType)> = md
+        .variables()
+        .iter()
+        .filter(|v| v.causality == "output")
+        .filter_map(|v| Some((v.name.clone(), v.value_reference, v.var_type()?)))
+        .collect();
+    let mut inst = fmu.instantiate("simulate", false, false)?;
+    inst.setup_experiment(None, args.start_time, Some(args.stop_time))?;
+    inst.enter_initialization_mode()?;
+    set_params(&mut inst, &vars, &sets)?;
+    if let Some(i) = &inputs {
+        i.apply(&mut inst, args.start_time)?;
+    }
+    inst.exit_initialization_mode()?;
+
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    write!(out, "time")?;
+    for (name, ..) in &outputs {
+        write!(out, ",{name}")?;
+    }
+    writeln!(out)?;
+    let n = ((args.stop_time - args.start_time) / h + 1e-9).floor() as u64;
+    let mut t = args.start_time;
+    for k in 0..=n {
+        sample(&mut inst, &outputs, t, &mut out)?;
+        if k == n {
+            break;
+        }
+        if let Some(i) = &inputs {
+            i.apply(&mut inst, t)?;
+        }
+        let next = args.start_time + (k + 1) as f64 * h;
+        if inst.do_step(t, next - t)? == fmi2::StepOutcome::Discarded {
+            eprintln!("the FMU asked to stop at t = {next}");
+            t = next;
+            sample(&mut inst, &outputs, t, &mut out)?;
+            break;
+        }
+        t = next;
+    }
+    out.flush()?;
+    inst.terminate()?;
+    Ok(())
+}
+
+/// Writes one CSV row of outputs at `t`.
+fn sample(
+    inst: &mut dyn Slave,
+    outputs: &[(String, u32, VarType)],
+    t: f64,
+    out: &mut impl Write,
+) -> anyhow::Result<()> {
+    write!(out, "{t}")?;
+    for (_, vr, ty) in outputs {
+        match ty {
+            VarType::Real => {
+                let mut x = [0.0];
+                inst.get_real(&[*vr], &mut x)?;
+                write!(out, ",{}", x[0])?;
+            }
+            VarType::Integer => {
+                let mut x = [0];
+                inst.get_integer(&[*vr], &mut x)?;
+                write!(out, ",{}", x[0])?;
+            }
+            VarType::Boolean => {
+                let mut x = [false];
+                inst.get_boolean(&[*vr], &mut x)?;
+                write!(out, ",{}", u8::from(x[0]))?;
+            }
+            VarType::String => write!(out, ",")?,
+        }
+    }
+    writeln!(out)?;
+    Ok(())
+}
