@@ -119,7 +119,8 @@ pub enum Command {
     Robot(RobotArgs),
     /// A stand-in robot: the plant behind the robot's keys.
     RobotSim(RobotSimArgs),
-    /// Record what is heard on naodrl/** to an LCM log file.
+    /// Record what is heard on naodrl/** to an LCM log file (the loopback endpoint can be
+    /// moved with NAODRL_ZENOH_ENDPOINT).
     Record {
         /// Output LCM log file.
         #[arg(long)]
@@ -217,6 +218,18 @@ pub struct RobotArgs {
     /// Write the bridge's counters as JSON here on exit.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Write the (learned) policy here on exit.
+    #[arg(long)]
+    pub save_policy: Option<PathBuf>,
+    /// Seed of the controller's random draws (exploration while learning).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Publish every Nth step's telemetry on naodrl/<robot>/telemetry.
+    #[arg(long, default_value_t = 10)]
+    pub telemetry_decimation: u32,
+    /// Loopback meeting endpoint instead of tcp/127.0.0.1:7447 (also NAODRL_ZENOH_ENDPOINT).
+    #[arg(long)]
+    pub endpoint: Option<String>,
 }
 
 /// Arguments of `naodrl robot-sim`.
@@ -255,10 +268,16 @@ pub struct RobotSimArgs {
     /// Injected duplication probability.
     #[arg(long, default_value_t = 0.0)]
     pub duplicate: f64,
+    /// Injected reordering probability (a reordered message is held back 0.1 s).
+    #[arg(long, default_value_t = 0.0)]
+    pub reorder: f64,
     /// Zenoh JSON5 config (default: peer on loopback).
     #[arg(long)]
     pub zenoh_config: Option<PathBuf>,
     /// Write per-episode metrics and gate counters as JSON here on exit.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Loopback meeting endpoint instead of tcp/127.0.0.1:7447 (also NAODRL_ZENOH_ENDPOINT).
+    #[arg(long)]
+    pub endpoint: Option<String>,
 }

@@ -24,6 +24,7 @@
 //! - [`bridge`]: [`bridge::BridgeCore`], the pure state machine (policy, clamping to
 //!   [`bridge::WalkLimits`], sequence checks, watchdog, [`bridge::BridgeStats`]), and
 //!   [`bridge::Bridge`], its zenoh wiring.
+//! - [`presence::PresenceWatch`]: each side sees the other's liveliness token come and go.
 //! - [`gate::RobotCommandGate`]: the robot side stops by itself when commands stop or expire.
 //! - [`impair::Impairer`]: seeded loss, delay, jitter, duplication and reordering for tests.
 //! - [`twist`]: a walk command as a ROS 2 `geometry_msgs/Twist` in CDR.
@@ -70,6 +71,7 @@ pub mod impair;
 pub mod keys;
 pub mod lcm;
 pub mod messages;
+pub mod presence;
 pub mod recorder;
 pub mod rtt;
 pub mod session;

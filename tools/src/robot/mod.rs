@@ -1,10 +1,76 @@
-//! Placeholder until the zenoh commands land (helper-7 replaces this whole directory).
+//! The zenoh commands: `naodrl robot` (the bridge), `naodrl robot-sim` (the plant as a
+//! stand-in robot), `naodrl record` (an LCM log of `naodrl/**`) and `naodrl msg` (one
+//! message between JSON and LCM bytes).
+//!
+//! The logic lives in `link` (bridge core, gate, impairer, recorder) and `drl` (the
+//! controller); this module wires them to the command line:
+//! - [`bridge`]: `link::bridge::Bridge` around a `drl::Controller` ([`policy`]);
+//! - [`robot_sim`]: `nao_plant::Plant` behind `link::gate::RobotCommandGate` ([`sim`]);
+//! - [`record`]: `link::recorder::Recorder` until a duration or a signal;
+//! - [`msg`]: serde_json and the LCM codecs.
+//!
+//! Every zenoh command opens the loopback default of `link::session` on
+//! `tcp/127.0.0.1:7447`; `--endpoint` or the environment variable [`ENDPOINT_ENV`] move it
+//! (tests use private ports), and `--zenoh-config FILE` replaces it.
+
+mod bridge;
+mod msg;
+pub mod policy;
+pub mod sim;
+mod stop;
+
 use std::path::Path;
-/// naodrl robot
-pub fn bridge(_a: &crate::cli::RobotArgs) -> anyhow::Result<()> { anyhow::bail!("not yet") }
-/// naodrl robot-sim
-pub fn robot_sim(_a: &crate::cli::RobotSimArgs) -> anyhow::Result<()> { anyhow::bail!("not yet") }
-/// naodrl record
-pub fn record(_o: &Path, _k: &str, _d: Option<f64>, _z: Option<&Path>) -> anyhow::Result<()> { anyhow::bail!("not yet") }
-/// naodrl msg
-pub fn msg(_d: &str, _k: &str) -> anyhow::Result<()> { anyhow::bail!("not yet") }
+
+use anyhow::Context;
+use link::{LinkSession, SessionConfig};
+
+pub use self::bridge::bridge;
+pub use self::msg::msg;
+pub use self::sim::robot_sim;
+pub use self::stop::{StopCause, Stopper};
+
+/// The environment variable that moves the loopback meeting endpoint (e.g.
+/// `tcp/127.0.0.1:17447`), for the commands without an `--endpoint` flag.
+pub const ENDPOINT_ENV: &str = "NAODRL_ZENOH_ENDPOINT";
+
+/// The session configuration of a command: `endpoint`, else [`ENDPOINT_ENV`], else the
+/// link default; a configuration file replaces the loopback default entirely.
+pub fn session_config(endpoint: Option<&str>, config_file: Option<&Path>) -> SessionConfig {
+    let env = std::env::var(ENDPOINT_ENV).ok().filter(|e| !e.is_empty());
+    let mut cfg = SessionConfig::default();
+    if let Some(ep) = endpoint.map(str::to_owned).or(env) {
+        cfg.endpoint = ep;
+    }
+    cfg.config_file = config_file.map(Path::to_path_buf);
+    cfg
+}
+
+fn open_session(endpoint: Option<&str>, config_file: Option<&Path>) -> anyhow::Result<LinkSession> {
+    let cfg = session_config(endpoint, config_file);
+    LinkSession::open(&cfg).with_context(|| format!("opening a zenoh session ({})", cfg.endpoint))
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
+}
+
+/// `naodrl record`: everything heard on `key` into the LCM log file `out`, until `duration`
+/// seconds have passed or SIGINT/SIGTERM; prints the number of events.
+pub fn record(
+    out: &Path,
+    key: &str,
+    duration: Option<f64>,
+    zenoh_config: Option<&Path>,
+) -> anyhow::Result<()> {
+    let stopper = Stopper::install(duration)?;
+    let session = open_session(None, zenoh_config)?;
+    let recorder = link::recorder::Recorder::start(&session, out, key)?;
+    eprintln!("naodrl record: {key} -> {}", out.display());
+    let cause = stopper.wait();
+    let n = recorder.finish()?;
+    session.close()?;
+    eprintln!("naodrl record: stopped ({cause}), {n} events");
+    println!("{n}");
+    Ok(())
+}

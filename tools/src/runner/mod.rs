@@ -120,8 +120,9 @@ pub fn run_file(out: &Path, scheme: &str, run: usize) -> PathBuf {
 
 /// Runs a plan and writes its reports.
 pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
-    std::fs::create_dir_all(&plan.out)
-        .with_context(|| format!("creating {}", plan.out.display()))?;
+    let policies = plan.out.join("policies");
+    std::fs::create_dir_all(&policies)
+        .with_context(|| format!("creating {}", policies.display()))?;
     let fmu_dir = match plan.via {
         Via::Fmu => {
             let dir = plan.out.join("fmus");
