@@ -37,6 +37,7 @@
 
 mod model;
 mod params;
+mod telemetry;
 pub mod vr;
 
 pub use model::ControllerModel;

@@ -9,12 +9,14 @@ use fmi2::{
 };
 
 use crate::params::{parse_scheme, Params, Task};
+use crate::telemetry::Telemetry;
 use crate::vr::*;
 
 /// The `DrlController` FMU model.
 pub struct ControllerModel {
     controller: Controller,
     policy_out: Option<PathBuf>,
+    telemetry: Option<Telemetry>,
 }
 
 fn real_in(name: &str, vr: fmi2::RealRef, unit: &str, description: &str) -> Variable {
@@ -102,9 +104,19 @@ impl ControllerModel {
                 .map_err(|e| format!("policy_in {}: {e}", path.display()))?;
         }
         controller.set_learning(params.learning);
+        let telemetry = if v.boolean(TELEMETRY) {
+            let run = v.string(RUN_ID);
+            let decimation = v.integer(TELEMETRY_DECIMATION).max(1) as u32;
+            let config = (!v.string(ZENOH_CONFIG).is_empty())
+                .then(|| PathBuf::from(v.string(ZENOH_CONFIG)));
+            Some(Telemetry::open(run, v.string(SCHEME), decimation, config)?)
+        } else {
+            None
+        };
         Ok(ControllerModel {
             controller,
             policy_out: params.policy_out,
+            telemetry,
         })
     }
 
@@ -224,6 +236,22 @@ impl Model for ControllerModel {
             Variable::string("policy_out", POLICY_OUT.0)
                 .parameter()
                 .description("policy file written at fmi2Terminate (empty: none)"),
+            Variable::boolean("telemetry", TELEMETRY.0)
+                .parameter()
+                .start(false)
+                .description("publish per-step telemetry and episode summaries on zenoh"),
+            Variable::integer("telemetry_decimation", TELEMETRY_DECIMATION.0)
+                .parameter()
+                .start(10)
+                .min(1.0)
+                .description("publish every Nth step's telemetry"),
+            Variable::string("run_id", RUN_ID.0)
+                .parameter()
+                .start("DrlController")
+                .description("run id of the keys naodrl/<run_id>/telemetry and /episode"),
+            Variable::string("zenoh_config", ZENOH_CONFIG.0)
+                .parameter()
+                .description("zenoh JSON5 config file (empty: peer on loopback, tcp/127.0.0.1:7447)"),
             Variable::string("config", CONFIG.0)
                 .parameter()
                 .description("a whole drl ControllerConfig as TOML; replaces the preset and the parameters above"),
@@ -261,6 +289,11 @@ impl Model for ControllerModel {
         let a = self.controller.step(&obs, &rewards[..n], done);
         let mut action = [0.0; 3];
         action[..a.len()].copy_from_slice(a);
+        if let Some(t) = self.telemetry.as_mut() {
+            let episode = self.controller.episode() - u64::from(done);
+            let (epsilon, beta) = (self.controller.epsilon(), self.controller.beta());
+            t.step(episode, &obs, &action[..n], &rewards[..n], done, epsilon, beta);
+        }
         self.write_outputs(v, action);
         Ok(())
     }

@@ -67,6 +67,8 @@ pub const REJECTED: IntegerRef = IntegerRef(2);
 pub const MAX_EPISODES: IntegerRef = IntegerRef(3);
 /// Parameter: seed.
 pub const SEED: IntegerRef = IntegerRef(4);
+/// Parameter: publish every Nth step's telemetry.
+pub const TELEMETRY_DECIMATION: IntegerRef = IntegerRef(5);
 
 /// Input: the plant's episode ended at this step.
 pub const DONE: BooleanRef = BooleanRef(0);
@@ -76,6 +78,8 @@ pub const LEARNING: BooleanRef = BooleanRef(1);
 pub const PAPER_Q0: BooleanRef = BooleanRef(2);
 /// Parameter: synchronized exploration.
 pub const SYNCHRONIZED: BooleanRef = BooleanRef(3);
+/// Parameter: publish telemetry on zenoh.
+pub const TELEMETRY: BooleanRef = BooleanRef(4);
 
 /// Parameter: task preset.
 pub const TASK: StringRef = StringRef(0);
@@ -89,3 +93,7 @@ pub const POLICY_IN: StringRef = StringRef(3);
 pub const POLICY_OUT: StringRef = StringRef(4);
 /// Parameter: a whole drl configuration as TOML.
 pub const CONFIG: StringRef = StringRef(5);
+/// Parameter: run id of the telemetry keys.
+pub const RUN_ID: StringRef = StringRef(6);
+/// Parameter: a zenoh JSON5 configuration file for the telemetry.
+pub const ZENOH_CONFIG: StringRef = StringRef(7);
