@@ -304,8 +304,10 @@ impl Model for PlantModel {
     }
 
     fn do_step(&mut self, v: &mut Values, _time: f64, step: f64) -> Result<(), StepError> {
+        // The mountain car is a discrete-time map: one step per communication step.
+        let soccer = !matches!(self.plant.config().task, TaskConfig::MountainCar3d(_));
         let period = self.plant.control_period();
-        if (step - period).abs() > 1e-9 * period.max(1.0) {
+        if soccer && (step - period).abs() > 1e-9 * period.max(1.0) {
             return Err(StepError::Fail(format!(
                 "communication step size {step} s differs from the control period {period} s"
             )));
