@@ -2,12 +2,12 @@
 //! one control period; the step size must equal the walk period (0.2 s by default).
 
 use fmi2::{
-    BooleanRef, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef,
-    StepError, StringRef, Values, Variability, Variable,
+    BooleanRef, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef, StepError,
+    StringRef, Values, Variability, Variable,
 };
 
-use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 use crate::{DribblingParams, KickingParams, MountainCarParams};
+use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 
 /// Value references of the plant's variables.
 pub mod vr {
@@ -182,7 +182,7 @@ impl PlantModel {
         }
         if let Some(m) = self.plant.last_metrics() {
             v.set_integer(EPISODE_STEPS, m.steps.min(i32::MAX as u64) as i32);
-            v.set_integer(END_CAUSE, m.end.code() as i32);
+            v.set_integer(END_CAUSE, m.end.code());
             v.set_real(EPISODE_RETURN, m.mean_return);
             v.set_boolean(GOAL, m.goal);
             if let Some(d) = m.dribbling {
@@ -223,30 +223,83 @@ impl Model for PlantModel {
                 .description(d)
         };
         let mut vars = vec![
-            input("vx", VX, "mm/s", "forward speed command (mountain car: fx in [-1, 1])"),
-            input("vy", VY, "mm/s", "sideways speed command (mountain car: fy in [-1, 1])"),
+            input(
+                "vx",
+                VX,
+                "mm/s",
+                "forward speed command (mountain car: fx in [-1, 1])",
+            ),
+            input(
+                "vy",
+                VY,
+                "mm/s",
+                "sideways speed command (mountain car: fy in [-1, 1])",
+            ),
             input("vtheta", VTHETA, "deg/s", "turn rate command"),
         ];
         let obs = [
             ("rho", "mm", "robot-ball distance (mountain car: x)"),
-            ("gamma", "deg", "ball bearing in the robot frame (mountain car: xdot)"),
-            ("phi", "deg", "robot-ball-target angle, 0 when aligned (mountain car: y)"),
+            (
+                "gamma",
+                "deg",
+                "ball bearing in the robot frame (mountain car: xdot)",
+            ),
+            (
+                "phi",
+                "deg",
+                "robot-ball-target angle, 0 when aligned (mountain car: y)",
+            ),
             ("psi", "mm", "ball-target distance (mountain car: ydot)"),
         ];
         for (h, (name, unit, d)) in OBS.iter().zip(obs) {
             vars.push(out(name, *h, unit, d));
         }
         for (h, name) in REWARDS.iter().zip(["reward_x", "reward_y", "reward_theta"]) {
-            vars.push(out(name, *h, "1", "reward of this step (Eq. 2 kicking, Eq. 6 dribbling)"));
+            vars.push(out(
+                name,
+                *h,
+                "1",
+                "reward of this step (Eq. 2 kicking, Eq. 6 dribbling)",
+            ));
         }
         vars.extend([
             out("episode_time", EPISODE_TIME, "s", "time within the episode"),
-            out("episode_return", EPISODE_RETURN, "1", "mean return of the last finished episode"),
-            out("speed_pct", SPEED_PCT, "1", "%S_Fmax of the last finished dribbling episode"),
-            out("fault_pct", FAULT_PCT, "1", "%T_FS of the last finished dribbling episode"),
-            out("fitness", FITNESS, "1", "fitness F of the last finished dribbling episode"),
-            out("robot_x", ROBOT[0], "mm", "robot x in the field frame (mountain car: x)"),
-            out("robot_y", ROBOT[1], "mm", "robot y in the field frame (mountain car: y)"),
+            out(
+                "episode_return",
+                EPISODE_RETURN,
+                "1",
+                "mean return of the last finished episode",
+            ),
+            out(
+                "speed_pct",
+                SPEED_PCT,
+                "1",
+                "%S_Fmax of the last finished dribbling episode",
+            ),
+            out(
+                "fault_pct",
+                FAULT_PCT,
+                "1",
+                "%T_FS of the last finished dribbling episode",
+            ),
+            out(
+                "fitness",
+                FITNESS,
+                "1",
+                "fitness F of the last finished dribbling episode",
+            ),
+            out(
+                "robot_x",
+                ROBOT[0],
+                "mm",
+                "robot x in the field frame (mountain car: x)",
+            ),
+            out(
+                "robot_y",
+                ROBOT[1],
+                "mm",
+                "robot y in the field frame (mountain car: y)",
+            ),
             out("robot_theta", ROBOT[2], "deg", "robot heading"),
             out("ball_x", BALL[0], "mm", "ball x in the field frame"),
             out("ball_y", BALL[1], "mm", "ball y in the field frame"),
@@ -262,7 +315,9 @@ impl Model for PlantModel {
             Variable::integer("episode_steps", EPISODE_STEPS.0)
                 .output()
                 .description("steps of the last finished episode"),
-            Variable::integer("end_cause", END_CAUSE.0).output().description(
+            Variable::integer("end_cause", END_CAUSE.0)
+                .output()
+                .description(
                 "why the last episode ended: 0 running, 1 goal, 2 wide, 3 stopped, 4 robot out, \
                  5 ball out, 6 gamma limit, 7 phi limit, 8 timeout, 9 target reached, \
                  10 both at goal, 11 step limit",
@@ -275,21 +330,70 @@ impl Model for PlantModel {
                 .parameter()
                 .start(1)
                 .description("seed of the plant's random generator"),
-            param("noise", NOISE, -1.0, "1", "the authors' NOISE level; negative: the task's (kicking 0.01, dribbling 0.1)")
-                .min(-1.0),
-            param("ball_decel", BALL_DECEL, -1.0, "mm/s2", "ball rolling deceleration; negative: the task's (750 kicking, 150 dribbling)")
-                .min(-1.0),
-            param("push_radius", PUSH_RADIUS, -1.0, "mm", "push distance; negative: the task's (50 kicking, 30 dribbling)")
-                .min(-1.0),
-            param("k", K, KickingParams::default().k, "1", "K of Eq. 2: reward of a perfect kick").min(0.0),
-            param("psi0", PSI0, KickingParams::default().psi0, "mm", "psi0 of Eq. 2").min(1e-9),
-            param("alpha0", ALPHA0, KickingParams::default().alpha0, "deg", "alpha0 of Eq. 2").min(1e-9),
-            flag("hold_walk_step", HOLD_WALK_STEP, "hold the velocity per 0.25 s walk step"),
-            flag("bhuman_perception", BHUMAN_PERCEPTION, "B-Human's bearing and distance noise"),
-            flag("latency", LATENCY, "one control period of command latency"),
-            Variable::string("config", CONFIG.0).parameter().description(
-                "a whole nao_plant PlantConfig as TOML; the parameters above override it",
+            param(
+                "noise",
+                NOISE,
+                -1.0,
+                "1",
+                "the authors' NOISE level; negative: the task's (kicking 0.01, dribbling 0.1)",
+            )
+            .min(-1.0),
+            param(
+                "ball_decel",
+                BALL_DECEL,
+                -1.0,
+                "mm/s2",
+                "ball rolling deceleration; negative: the task's (750 kicking, 150 dribbling)",
+            )
+            .min(-1.0),
+            param(
+                "push_radius",
+                PUSH_RADIUS,
+                -1.0,
+                "mm",
+                "push distance; negative: the task's (50 kicking, 30 dribbling)",
+            )
+            .min(-1.0),
+            param(
+                "k",
+                K,
+                KickingParams::default().k,
+                "1",
+                "K of Eq. 2: reward of a perfect kick",
+            )
+            .min(0.0),
+            param(
+                "psi0",
+                PSI0,
+                KickingParams::default().psi0,
+                "mm",
+                "psi0 of Eq. 2",
+            )
+            .min(1e-9),
+            param(
+                "alpha0",
+                ALPHA0,
+                KickingParams::default().alpha0,
+                "deg",
+                "alpha0 of Eq. 2",
+            )
+            .min(1e-9),
+            flag(
+                "hold_walk_step",
+                HOLD_WALK_STEP,
+                "hold the velocity per 0.25 s walk step",
             ),
+            flag(
+                "bhuman_perception",
+                BHUMAN_PERCEPTION,
+                "B-Human's bearing and distance noise",
+            ),
+            flag("latency", LATENCY, "one control period of command latency"),
+            Variable::string("config", CONFIG.0)
+                .parameter()
+                .description(
+                    "a whole nao_plant PlantConfig as TOML; the parameters above override it",
+                ),
         ]);
         vars
     }
@@ -329,7 +433,9 @@ impl Model for PlantModel {
         let config = read_config(values)?;
         let seed = values.integer(SEED) as u32 as u64;
         let mut plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
-        plant.restore(bytes).map_err(|e| format!("FMU state: {e}"))?;
+        plant
+            .restore(bytes)
+            .map_err(|e| format!("FMU state: {e}"))?;
         Ok(PlantModel { plant })
     }
 }

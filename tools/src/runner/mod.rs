@@ -13,7 +13,7 @@
 //! comparison between schemes sharper); the controller's seed depends on the run only.
 
 mod checkpoint;
-mod job;
+pub mod job;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -94,7 +94,10 @@ pub fn run_command(args: &RunArgs) -> anyhow::Result<Summary> {
         progress: !args.quiet,
     };
     let summary = run(&plan)?;
-    eprintln!("{}", report::summary_markdown(&summary, &paper_figures(&plan)));
+    eprintln!(
+        "{}",
+        report::summary_markdown(&summary, &paper_figures(&plan))
+    );
     Ok(summary)
 }
 
@@ -108,7 +111,7 @@ fn paper_figures(plan: &Plan) -> BTreeMap<String, PaperFigures> {
         .iter()
         .map(|&i| {
             let s = &plan.scenario.schemes[i];
-            (s.name.clone(), s.paper.clone())
+            (s.name.clone(), s.paper)
         })
         .collect()
 }
@@ -134,12 +137,7 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
     let jobs: Vec<Job> = plan
         .schemes
         .iter()
-        .flat_map(|&i| {
-            (0..plan.runs).map(move |run| Job {
-                scheme: i,
-                run,
-            })
-        })
+        .flat_map(|&i| (0..plan.runs).map(move |run| Job { scheme: i, run }))
         .collect();
     let bars = Bars::new(plan);
     let next = AtomicUsize::new(0);
@@ -163,7 +161,10 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
     bars.finish();
     let mut wall: BTreeMap<String, f64> = BTreeMap::new();
     let mut records: Vec<EpisodeRecord> = Vec::new();
-    for (job, outcome) in jobs.iter().zip(results.into_inner().expect("workers joined")) {
+    for (job, outcome) in jobs
+        .iter()
+        .zip(results.into_inner().expect("workers joined"))
+    {
         let scheme = &plan.scenario.schemes[job.scheme];
         let outcome = outcome
             .expect("every job ran")
