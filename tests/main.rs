@@ -1,1 +1,13 @@
-//! Integration tests.
+//! Integration tests: one binary, one module per concern.
+//!
+//! - `import`: our importer loads both packed FMUs and steps them like the native models.
+//! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit.
+//! - `reference`: the models still produce their checked-in reference trajectories.
+//! - `runner`: `--via fmu` equals `--via native`, and the same seed gives the same run.
+//! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run.
+
+mod import;
+mod reference;
+mod resume;
+mod runner;
+mod states;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
 use fmi2::package::{write_fmu, Resource};
-use fmi2::{model_description, Model};
+use fmi2::{model_description, Model, Slave};
 use nao_plant::PlantModel;
 
 /// Where the cdylibs are: `$NAODRL_LIB_DIR`, else the directory of this executable or its
@@ -39,7 +39,10 @@ pub fn find_library(identifier: &str) -> anyhow::Result<PathBuf> {
     }
     bail!(
         "{file} is not built (looked in {}); build it with `cargo build --release --workspace`",
-        dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+        dirs.iter()
+            .map(|d| d.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     )
 }
 
@@ -49,17 +52,37 @@ fn pack_one<M: Model>(out: &Path, resources: &[(&str, Resource<'_>)]) -> anyhow:
     let path = out.join(format!("{id}.fmu"));
     write_fmu(&path, &xml, &find_library(&id)?, &id, resources)
         .with_context(|| format!("writing {}", path.display()))?;
+    check_binary::<M>(&path).with_context(|| {
+        format!("{}: the shared library is older than this naodrl; rebuild with `cargo build --release --workspace`", path.display())
+    })?;
     Ok(path)
+}
+
+/// Reads every variable of the table back from the packed binary: a library built from an
+/// older table refuses the value references it does not know.
+fn check_binary<M: Model>(path: &Path) -> anyhow::Result<()> {
+    let fmu = fmi2::Fmu::load(path)?;
+    let mut inst = fmu.instantiate("pack-check", false, false)?;
+    inst.setup_experiment(None, 0.0, None)?;
+    inst.enter_initialization_mode()?;
+    for v in M::variables() {
+        let vr = [v.vr];
+        match v.var_type {
+            fmi2::VarType::Real => inst.get_real(&vr, &mut [0.0])?,
+            fmi2::VarType::Integer => inst.get_integer(&vr, &mut [0])?,
+            fmi2::VarType::Boolean => inst.get_boolean(&vr, &mut [false])?,
+            fmi2::VarType::String => drop(inst.get_string(&vr)?),
+        }
+    }
+    Ok(())
 }
 
 /// Writes `out/DrlController.fmu` and `out/NaoPlant.fmu`.
 pub fn pack(out: &Path) -> anyhow::Result<[PathBuf; 2]> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let scenario = include_bytes!("../../scenarios/kicking-2d.toml");
-    let controller = pack_one::<ControllerModel>(
-        out,
-        &[("kicking-2d.toml", Resource::Bytes(scenario))],
-    )?;
+    let controller =
+        pack_one::<ControllerModel>(out, &[("kicking-2d.toml", Resource::Bytes(scenario))])?;
     let plant = pack_one::<PlantModel>(out, &[])?;
     Ok([controller, plant])
 }

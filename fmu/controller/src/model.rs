@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use drl::Controller;
 use fmi2::{
-    DefaultExperiment, Environment, Model, ModelInfo, StepError, Values, Variable, Variability,
+    DefaultExperiment, Environment, Model, ModelInfo, StepError, Values, Variability, Variable,
 };
 
 use crate::params::{parse_scheme, Params, Task};
@@ -63,7 +63,9 @@ fn read_params(v: &Values) -> Result<Params, String> {
     let seed = v.integer(SEED);
     let max_episodes = v.integer(MAX_EPISODES);
     if max_episodes < 1 {
-        return Err(format!("max_episodes must be at least 1, not {max_episodes}"));
+        return Err(format!(
+            "max_episodes must be at least 1, not {max_episodes}"
+        ));
     }
     Ok(Params {
         task: Task::parse(v.string(TASK))?,
@@ -107,8 +109,8 @@ impl ControllerModel {
         let telemetry = if v.boolean(TELEMETRY) {
             let run = v.string(RUN_ID);
             let decimation = v.integer(TELEMETRY_DECIMATION).max(1) as u32;
-            let config = (!v.string(ZENOH_CONFIG).is_empty())
-                .then(|| PathBuf::from(v.string(ZENOH_CONFIG)));
+            let config =
+                (!v.string(ZENOH_CONFIG).is_empty()).then(|| PathBuf::from(v.string(ZENOH_CONFIG)));
             Some(Telemetry::open(run, v.string(SCHEME), decimation, config)?)
         } else {
             None
@@ -126,8 +128,14 @@ impl ControllerModel {
         v.set_real(VTHETA, action[2]);
         v.set_real(EPSILON, self.controller.epsilon());
         v.set_real(BETA, self.controller.beta());
-        v.set_integer(EPISODE, self.controller.episode().min(i32::MAX as u64) as i32);
-        v.set_integer(UPDATES, self.controller.updates().min(i32::MAX as u64) as i32);
+        v.set_integer(
+            EPISODE,
+            self.controller.episode().min(i32::MAX as u64) as i32,
+        );
+        v.set_integer(
+            UPDATES,
+            self.controller.updates().min(i32::MAX as u64) as i32,
+        );
         v.set_integer(
             REJECTED,
             self.controller.rejected_steps().min(i32::MAX as u64) as i32,
@@ -266,8 +274,13 @@ impl Model for ControllerModel {
         }
         for (i, name) in OFFSET_NAMES.iter().enumerate() {
             vars.push(
-                real_param(name, OFFSETS[i], OFFSET_STARTS[i], "Eq. 5 offset for source = linear")
-                    .unit(if i == 2 { "deg/s" } else { "mm/s" }),
+                real_param(
+                    name,
+                    OFFSETS[i],
+                    OFFSET_STARTS[i],
+                    "Eq. 5 offset for source = linear",
+                )
+                .unit(if i == 2 { "deg/s" } else { "mm/s" }),
             );
         }
         vars
@@ -292,7 +305,15 @@ impl Model for ControllerModel {
         if let Some(t) = self.telemetry.as_mut() {
             let episode = self.controller.episode() - u64::from(done);
             let (epsilon, beta) = (self.controller.epsilon(), self.controller.beta());
-            t.step(episode, &obs, &action[..n], &rewards[..n], done, epsilon, beta);
+            t.step(
+                episode,
+                &obs,
+                &action[..n],
+                &rewards[..n],
+                done,
+                epsilon,
+                beta,
+            );
         }
         self.write_outputs(v, action);
         Ok(())

@@ -136,11 +136,7 @@ impl Params {
             // the preset has it: the soccer parameters do not carry over.
             return Ok(config);
         }
-        let q0 = if self.paper_q0 {
-            None
-        } else {
-            Some(self.q0)
-        };
+        let q0 = if self.paper_q0 { None } else { Some(self.q0) };
         let sarsa = |s: &mut drl::sarsa::SarsaParams| {
             s.alpha = self.alpha;
             s.lambda = self.lambda;

@@ -49,7 +49,7 @@ pub mod vr {
     /// Parameter: alpha0 of Eq. 2.
     pub const ALPHA0: RealRef = RealRef(25);
 
-    /// Output: episodes finished.
+    /// Output: index of the current episode (moves up the step after `done`).
     pub const EPISODE: IntegerRef = IntegerRef(0);
     /// Output: steps of the last finished episode.
     pub const EPISODE_STEPS: IntegerRef = IntegerRef(1);
@@ -311,7 +311,9 @@ impl Model for PlantModel {
                 .description("the last finished kicking episode scored"),
             Variable::integer("episode", EPISODE.0)
                 .output()
-                .description("episodes finished"),
+                .description(
+                    "index of the current episode (0 first; moves up the step after done)",
+                ),
             Variable::integer("episode_steps", EPISODE_STEPS.0)
                 .output()
                 .description("steps of the last finished episode"),

@@ -57,8 +57,8 @@ mod walk;
 
 pub use ball::{push, Ball, Push};
 pub use config::{ConfigError, PlantConfig, TaskConfig};
-pub use fmu::PlantModel;
 pub use field::{heading_deg, unit_deg, wrap_deg, BallPath, FieldParams};
+pub use fmu::PlantModel;
 pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics};
 pub use observe::{pose_for, Observation};
 pub use params::{RealismParams, SoccerParams, WalkParams};

@@ -40,7 +40,8 @@ impl Checkpoint {
         let mut csv = EpisodeWriter::new(Vec::new(), true)?;
         csv.write_all(&self.records)?;
         let csv = csv.into_inner()?;
-        let mut bytes = Vec::with_capacity(64 + csv.len() + self.controller.len() + self.plant.len());
+        let mut bytes =
+            Vec::with_capacity(64 + csv.len() + self.controller.len() + self.plant.len());
         bytes.extend_from_slice(MAGIC);
         bytes.extend_from_slice(&VERSION.to_le_bytes());
         bytes.extend_from_slice(&self.steps.to_le_bytes());
@@ -111,7 +112,10 @@ mod tests {
         };
         ck.write(&path).unwrap();
         let back = Checkpoint::read(&path).unwrap();
-        assert_eq!((back.steps, back.controller, back.plant), (42, vec![1, 2, 3], vec![9; 10]));
+        assert_eq!(
+            (back.steps, back.controller, back.plant),
+            (42, vec![1, 2, 3], vec![9; 10])
+        );
         let mut bytes = std::fs::read(&path).unwrap();
         bytes[30] ^= 1;
         assert!(Checkpoint::decode(&bytes).is_err());

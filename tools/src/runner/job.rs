@@ -81,7 +81,10 @@ pub fn controller_params(plan: &Plan, job: &Job) -> Vec<(String, Value)> {
     let mut p: Vec<(String, Value)> = vec![
         ("task".into(), Value::Text(plan.scenario.task.clone())),
         ("scheme".into(), Value::Text(scheme.kind.clone())),
-        ("seed".into(), Value::Int(seed(plan.seed, job.run, 2).into())),
+        (
+            "seed".into(),
+            Value::Int(seed(plan.seed, job.run, 2).into()),
+        ),
         ("max_episodes".into(), Value::Int(plan.episodes as i64)),
     ];
     let source = scheme.source.clone().unwrap_or_else(|| {
@@ -114,7 +117,10 @@ pub fn controller_params(plan: &Plan, job: &Job) -> Vec<(String, Value)> {
 pub fn plant_params(plan: &Plan, job: &Job) -> Vec<(String, Value)> {
     let mut p: Vec<(String, Value)> = vec![
         ("task".into(), Value::Text(plan.scenario.task.clone())),
-        ("seed".into(), Value::Int(seed(plan.seed, job.run, 1).into())),
+        (
+            "seed".into(),
+            Value::Int(seed(plan.seed, job.run, 1).into()),
+        ),
     ];
     p.extend(
         plan.scenario
@@ -185,11 +191,17 @@ fn drive<C: Slave, P: Slave>(
     };
     let mut sig = StepSignals::default();
     let mut last_ckpt = records.len();
+    // A checkpoint is due every `checkpoint_every` episodes, but never takes more than 1/20
+    // of the run: a CRL state is 70 MB, a DRL state under 1 MB.
+    let mut last_ckpt_at = std::time::Instant::now();
+    let mut ckpt_cost = std::time::Duration::ZERO;
     let mut episode_step: i64 = 0;
     while records.len() < plan.episodes {
         if plan.checkpoint_every > 0
             && records.len() >= last_ckpt + plan.checkpoint_every
+            && last_ckpt_at.elapsed() >= ckpt_cost * 20
         {
+            let started = std::time::Instant::now();
             Checkpoint {
                 steps: lp.steps,
                 records: records.clone(),
@@ -198,6 +210,8 @@ fn drive<C: Slave, P: Slave>(
             }
             .write(&ckpt_path)?;
             last_ckpt = records.len();
+            last_ckpt_at = std::time::Instant::now();
+            ckpt_cost = started.elapsed();
         }
         let last = records.len() + 1 == plan.episodes;
         let end = lp.step(&mut sig, last)?;

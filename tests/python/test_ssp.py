@@ -1,0 +1,143 @@
+"""The closed loop as an SSP file (`naodrl export-ssp`), run by fmpy's SSP master.
+
+fmpy's `simulate_ssp` reads the ParameterBindings of the SSD but does not apply them: it applies
+only its `parameter_set` argument, with names prefixed by the component ("controller.dec").
+So the test turns the file's own bindings into that argument. fmpy's `set_value` also cannot
+set String parameters (scheme, source, task) and reads a Boolean literal "false" as true; the
+test wraps it for those two cases only. Everything else (reading and validating the SSD,
+instantiating both FMUs, the Jacobi stepping, the connections) is fmpy's own.
+
+Under fmpy's Jacobi master, each component steps on the other's outputs of the previous step,
+so the plant gets each command one control period late; episodes and learning go on.
+"""
+
+import math
+import os
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from lxml import etree
+
+import fmpy.ssp.simulation as ssp_simulation
+from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, ns, read_ssd, validate_tree
+
+from conftest import ROOT
+
+STOP_TIME = 600.0
+STEP = 0.2
+DEC = 29.0  # NeASh-SrcHQ's dec in scenarios/kicking-2d.toml
+MAX_EPISODES = 2000  # the scenario's episodes, the controller's max_episodes
+
+
+@pytest.fixture(scope="module")
+def ssp(naodrl_bin, tmp_path_factory):
+    """The exported file."""
+    base = os.environ.get("NAODRL_SCRATCH")
+    out = (Path(base) if base else tmp_path_factory.mktemp("ssp")) / "loop.ssp"
+    subprocess.run(
+        [
+            str(naodrl_bin),
+            "export-ssp",
+            str(ROOT / "scenarios" / "kicking-2d.toml"),
+            "--scheme",
+            "NeASh-SrcHQ",
+            "--out",
+            str(out),
+        ],
+        check=True,
+    )
+    return str(out)
+
+
+def bound_parameters(path):
+    """The SSD's ParameterBindings as fmpy's `parameter_set`: "component.name" = value."""
+    ssd = read_ssd(path)  # validates SystemStructure.ssd against the SSP 1.0 schema
+    merged = ParameterSet(name="bindings")
+    for component in find_components(ssd.system):
+        for binding in component.parameterBindings:
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    merged.parameters.append(
+                        Parameter(name=f"{component.name}.{p.name}", type=p.type, value=p.value)
+                    )
+    return merged
+
+
+@pytest.fixture
+def strings_and_booleans(monkeypatch):
+    """fmpy's set_value, plus String parameters and Boolean literals."""
+    original = ssp_simulation.set_value
+
+    def set_value(component, name, value):
+        variable = component.variables[name]
+        if variable.type == "String":
+            component.fmu.setString([variable.valueReference], [str(value)])
+        elif variable.type == "Boolean" and isinstance(value, str):
+            component.fmu.setBoolean([variable.valueReference], [value == "true"])
+        else:
+            original(component, name, value)
+
+    monkeypatch.setattr(ssp_simulation, "set_value", set_value)
+
+
+def test_the_ssp_holds_the_ssd_and_both_fmus_and_validates(ssp):
+    with zipfile.ZipFile(ssp) as z:
+        names = set(z.namelist())
+        assert {"SystemStructure.ssd", "resources/DrlController.fmu", "resources/NaoPlant.fmu"} <= names
+        root = etree.fromstring(z.read("SystemStructure.ssd"))
+    # The inline ParameterSets are only laxly checked by the SSD schema: check them against
+    # the SSV schema too.
+    sets = root.findall(".//ssd:ParameterValues/ssv:ParameterSet", namespaces=ns)
+    assert len(sets) == 2
+    for s in sets:
+        validate_tree(etree.ElementTree(s).getroot(), "SystemStructureParameterValues.xsd")
+    ssd = read_ssd(ssp)
+    conns = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
+    plant_out = ["rho", "gamma", "phi", "psi", "reward_x", "reward_y", "reward_theta", "done"]
+    expected = {("plant", n, "controller", n) for n in plant_out}
+    expected |= {("controller", n, "plant", n) for n in ["vx", "vy", "vtheta"]}
+    assert conns == expected
+    params = {p.name: (p.type, p.value) for p in bound_parameters(ssp).parameters}
+    assert params["controller.scheme"] == ("String", "NeASh")
+    assert params["controller.dec"] == ("Real", "29.0")
+    assert params["plant.noise"] == ("Real", "0.01")
+    assert "controller.policy_out" not in params
+
+
+def test_fmpy_runs_the_loop_episodes_end_and_the_controller_learns(ssp, strings_and_booleans):
+    r = ssp_simulation.simulate_ssp(
+        ssp, stop_time=STOP_TIME, step_size=STEP, parameter_set=bound_parameters(ssp)
+    )
+    assert len(r) == pytest.approx(STOP_TIME / STEP, abs=1)
+
+    # The loop is closed: every row, each input holds the output it is connected to.
+    for name in ["rho", "gamma", "phi", "psi", "reward_x", "done"]:
+        assert np.array_equal(r[f"controller.{name}"], r[f"plant.{name}"]), name
+    for name in ["vx", "vy", "vtheta"]:
+        assert np.array_equal(r[f"plant.{name}"], r[f"controller.{name}"]), name
+    assert np.ptp(r["plant.rho"]) > 100.0  # the robot moves relative to the ball
+    assert np.count_nonzero(r["controller.vx"]) > len(r) // 2
+
+    # Episodes complete, and the controller counts the same ones (it sees done a step late).
+    plant_episodes = int(r["plant.episode"][-1])
+    ctrl_episodes = r["controller.episode"].astype(int)
+    assert plant_episodes >= 10, plant_episodes
+    assert plant_episodes - 1 <= ctrl_episodes[-1] <= plant_episodes
+    assert np.all(np.diff(r["plant.episode"]) >= 0)
+    assert int(np.count_nonzero(r["plant.done"])) == pytest.approx(plant_episodes, abs=1)
+
+    # Learning: one SARSA update per step but the first of each episode, none rejected.
+    updates = r["controller.updates"].astype(int)
+    assert np.all(np.diff(updates) >= 0)
+    assert updates[-1] >= len(r) - 2 * plant_episodes - 2, (updates[-1], len(r))
+    assert r["controller.rejected"][-1] == 0
+
+    # The scheme's parameters reached the controller: NeASh's beta (the default scheme, Ind,
+    # has none) and both schedules decay as exp(-dec episode / max_episodes) with dec = 29.
+    decay = np.exp(-DEC * ctrl_episodes / MAX_EPISODES)
+    assert np.allclose(r["controller.beta"], decay, rtol=1e-12)
+    eps = r["controller.epsilon"]
+    assert eps[-1] < eps[1] and math.isclose(eps[-1] / eps[1], decay[-1] / decay[1], rel_tol=1e-9)

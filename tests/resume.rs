@@ -1,0 +1,76 @@
+//! `naodrl run --resume`: a run killed (SIGKILL) after its first checkpoints ends with the
+//! same `episodes.csv`, byte for byte, as the run that was never stopped.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use naodrl_integration::Scratch;
+
+const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/kicking-2d.toml");
+
+fn args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "run",
+        SCENARIO,
+        "--schemes",
+        "Ind,NeASh-SrcHQ",
+        "--runs",
+        "2",
+        "--episodes",
+        "400",
+        "--seed",
+        "3",
+        "--jobs",
+        "1",
+        "--quiet",
+        "--out",
+        out,
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
+fn any_checkpoint(dir: &Path) -> bool {
+    std::fs::read_dir(dir.join("checkpoints"))
+        .map(|d| {
+            d.flatten()
+                .any(|e| e.path().extension().is_some_and(|x| x == "ckpt"))
+        })
+        .unwrap_or(false)
+}
+
+#[test]
+fn killed_run_resumed_from_checkpoints_equals_the_unbroken_run() {
+    let s = Scratch::new();
+    s.run_ok(&args("whole", &[]));
+
+    let mut child = s
+        .naodrl()
+        .args(args("broken", &["--checkpoint-every", "10"]))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawning naodrl run");
+    let broken = s.join("broken");
+    let started = Instant::now();
+    while !any_checkpoint(&broken) && started.elapsed() < Duration::from_secs(60) {
+        if child.try_wait().expect("polling").is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    // A few more checkpoints, then SIGKILL in the middle of the first job.
+    std::thread::sleep(Duration::from_millis(100));
+    child.kill().expect("SIGKILL");
+    child.wait().expect("reaping");
+    assert!(any_checkpoint(&broken), "no checkpoint before the kill");
+    assert!(
+        !broken.join("episodes.csv").exists(),
+        "the run finished before the kill: the test did not interrupt anything"
+    );
+
+    s.run_ok(&args("broken", &["--checkpoint-every", "10", "--resume"]));
+    let whole = std::fs::read(s.join("whole/episodes.csv")).expect("episodes.csv");
+    let resumed = std::fs::read(broken.join("episodes.csv")).expect("resumed episodes.csv");
+    assert_eq!(String::from_utf8_lossy(&whole).lines().count(), 1 + 1600);
+    assert!(whole == resumed, "the resumed run's episodes.csv differs");
+}
