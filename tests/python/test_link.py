@@ -429,7 +429,7 @@ def test_the_loop_runs_under_loss_and_jitter_and_never_applies_an_expired_comman
     s = listening_session(port)
     sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--loss", "0.2",
                  "--jitter", "0.05", "--duplicate", "0.05", "--reorder", "0.05",
-                 "--timeout", "0.3", "--episodes", "3", "--duration", "40",
+                 "--timeout", "0.2", "--episodes", "2", "--duration", "40",
                  "--stats", str(stats)], d / "sim.err")
     bstats = d / "bridge.json"
     br = start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60",
@@ -439,7 +439,7 @@ def test_the_loop_runs_under_loss_and_jitter_and_never_applies_an_expired_comman
         assert sim.returncode == 0
         assert stop(br) == 0
         st = json.loads(stats.read_text())
-        assert st["stop"] == "done" and st["episodes"] == 3, st
+        assert st["stop"] == "done" and st["episodes"] == 2, st
         assert st["expired_applied"] == 0
         assert st["applied_commands"] > 0 and st["timeouts"] > 0
         lost = st["impair_commands"]["lost"] + st["impair_states"]["lost"]

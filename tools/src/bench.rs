@@ -87,14 +87,30 @@ fn controller_steps(slave: &mut dyn Slave, steps: usize) -> anyhow::Result<f64> 
     slave.enter_initialization_mode()?;
     slave.set_string(&[vr::SCHEME.0], &["NeASh"])?;
     slave.exit_initialization_mode()?;
-    let ins = [vr::RHO.0, vr::GAMMA.0, vr::PHI.0, vr::PSI.0, vr::REWARD_X.0, vr::REWARD_Y.0, vr::REWARD_THETA.0];
+    let ins = [
+        vr::RHO.0,
+        vr::GAMMA.0,
+        vr::PHI.0,
+        vr::PSI.0,
+        vr::REWARD_X.0,
+        vr::REWARD_Y.0,
+        vr::REWARD_THETA.0,
+    ];
     let outs = [vr::VX.0, vr::VY.0, vr::VTHETA.0];
     let mut k = 0u64;
     let mut cmd = [0.0; 3];
     let mut failed = None;
     let us = median_us(steps, || {
         let x = (k % 40) as f64;
-        let signals = [1000.0 - 20.0 * x, 30.0 - x, 60.0 - 2.0 * x, 1500.0, -0.8, -0.8, -0.8];
+        let signals = [
+            1000.0 - 20.0 * x,
+            30.0 - x,
+            60.0 - 2.0 * x,
+            1500.0,
+            -0.8,
+            -0.8,
+            -0.8,
+        ];
         let done = k % 40 == 39;
         let r = slave
             .set_real(&ins, &signals)
@@ -168,17 +184,38 @@ pub fn bench(json: bool, steps: usize, bridge: bool) -> anyhow::Result<()> {
     }
     let opt = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v:.3}"));
     println!("naodrl bench ({steps} steps per figure, medians of 50-step batches)");
-    println!("  DRL step (Ind)          {:>10.3} us   paper 4420 us", r.drl_step_us);
+    println!(
+        "  DRL step (Ind)          {:>10.3} us   paper 4420 us",
+        r.drl_step_us
+    );
     println!("  DRL step (NeASh)        {:>10.3} us", r.drl_neash_step_us);
-    println!("  CRL step                {:>10.3} us   paper 304720 us", r.crl_step_us);
-    println!("  CRL / DRL               {:>10.1}      paper 68.9", r.crl_over_drl);
-    println!("  DRL memory              {:>10.3} MB   paper 0.82 MB", r.drl_memory_mb);
-    println!("  CRL memory              {:>10.3} MB   paper 70 MB (weights {:.3} MB)", r.crl_memory_mb, r.crl_weights_mb);
+    println!(
+        "  CRL step                {:>10.3} us   paper 304720 us",
+        r.crl_step_us
+    );
+    println!(
+        "  CRL / DRL               {:>10.1}      paper 68.9",
+        r.crl_over_drl
+    );
+    println!(
+        "  DRL memory              {:>10.3} MB   paper 0.82 MB",
+        r.drl_memory_mb
+    );
+    println!(
+        "  CRL memory              {:>10.3} MB   paper 70 MB (weights {:.3} MB)",
+        r.crl_memory_mb, r.crl_weights_mb
+    );
     println!("  plant step              {:>10.3} us", r.plant_step_us);
     println!("  controller doStep FMU   {:>10} us", opt(r.fmu_step_us));
     println!("  controller doStep native{:>10.3} us", r.native_step_us);
     println!("  FMU / native            {:>10}", opt(r.fmu_over_native));
-    println!("  bridge RTT p50          {:>10} us", opt(r.bridge_rtt_p50_us));
-    println!("  bridge RTT p99          {:>10} us", opt(r.bridge_rtt_p99_us));
+    println!(
+        "  bridge RTT p50          {:>10} us",
+        opt(r.bridge_rtt_p50_us)
+    );
+    println!(
+        "  bridge RTT p99          {:>10} us",
+        opt(r.bridge_rtt_p99_us)
+    );
     Ok(())
 }

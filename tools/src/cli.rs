@@ -66,7 +66,7 @@ pub enum Command {
         #[arg(long)]
         scheme: String,
         /// Parameters to climb, one dimension per try.
-        #[arg(long, value_delimiter = ',', default_value = "dec,rho")]
+        #[arg(long, value_delimiter = ',', default_value = "dec,neash_rho")]
         params: Vec<String>,
         /// Runs per evaluation.
         #[arg(long, default_value_t = 4)]
@@ -209,6 +209,10 @@ pub struct RobotArgs {
     /// Watchdog: zero command after this many seconds without fresh state.
     #[arg(long, default_value_t = 0.8)]
     pub timeout: f64,
+    /// Drop states older than this (s, by their utime against this machine's clock); raise
+    /// it when the robot's clock is not synchronised with this one.
+    #[arg(long, default_value_t = 0.8)]
+    pub max_state_age: f64,
     /// Stop after this many seconds (default: until interrupted).
     #[arg(long)]
     pub duration: Option<f64>,

@@ -138,7 +138,10 @@ impl Wiring {
             ctrl_done: c.vr("done", VarType::Boolean)?,
             ctrl_cmd: arr3(reals(c, &COMMANDS)?),
             plant_cmd: arr3(reals(p, &COMMANDS)?),
-            ctrl_diag: [c.vr("epsilon", VarType::Real)?, c.vr("beta", VarType::Real)?],
+            ctrl_diag: [
+                c.vr("epsilon", VarType::Real)?,
+                c.vr("beta", VarType::Real)?,
+            ],
             plant_ep_reals: reals(p, &["episode_return", "speed_pct", "fault_pct", "fitness"])?
                 .try_into()
                 .expect("four names"),
@@ -218,14 +221,19 @@ impl<C: Slave, P: Slave> Loop<C, P> {
     /// The controller's epsilon and beta now.
     pub fn schedule(&mut self) -> anyhow::Result<[f64; 2]> {
         let mut diag = [0.0; 2];
-        self.controller.get_real(&self.wiring.ctrl_diag, &mut diag)?;
+        self.controller
+            .get_real(&self.wiring.ctrl_diag, &mut diag)?;
         Ok(diag)
     }
 
     /// One communication step; returns the episode that ended at its start, if one did.
     /// With `last`, the controller consumes an episode end and the plant is not stepped (the
     /// run is over once the controller has made its terminal update).
-    pub fn step(&mut self, sig: &mut StepSignals, last: bool) -> anyhow::Result<Option<EpisodeEnd>> {
+    pub fn step(
+        &mut self,
+        sig: &mut StepSignals,
+        last: bool,
+    ) -> anyhow::Result<Option<EpisodeEnd>> {
         let w = &self.wiring;
         let t = self.steps as f64 * self.step_size;
         self.plant.get_real(&w.plant_obs, &mut sig.signals)?;
@@ -263,7 +271,9 @@ impl<C: Slave, P: Slave> Loop<C, P> {
         self.controller.get_real(&w.ctrl_cmd, &mut sig.command)?;
         if !(last && sig.done) {
             self.plant.set_real(&w.plant_cmd, &sig.command)?;
-            self.plant.do_step(t, self.step_size).context("plant doStep")?;
+            self.plant
+                .do_step(t, self.step_size)
+                .context("plant doStep")?;
             self.steps += 1;
         }
         Ok(end)

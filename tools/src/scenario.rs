@@ -117,7 +117,10 @@ impl Scenario {
             anyhow::anyhow!("line {}: {msg}", line_of(text, span.start))
         };
         if !["kicking", "dribbling", "mountain-car-3d"].contains(&s.task.as_str()) {
-            bail!("task \"{}\" is not one of kicking, dribbling, mountain-car-3d", s.task);
+            bail!(
+                "task \"{}\" is not one of kicking, dribbling, mountain-car-3d",
+                s.task
+            );
         }
         if s.episodes == 0 || s.runs == 0 || s.schemes.is_empty() {
             bail!("a scenario needs episodes > 0, runs > 0 and at least one [[scheme]]");
@@ -125,7 +128,10 @@ impl Scenario {
         let plant_vars = PlantModel::variables();
         for (name, value) in &s.plant {
             if name == "task" || name == "seed" {
-                return Err(at(value.span(), format!("[plant] {name} is set by the runner")));
+                return Err(at(
+                    value.span(),
+                    format!("[plant] {name} is set by the runner"),
+                ));
             }
             check_param(&plant_vars, "NaoPlant", name, value.get_ref())
                 .map_err(|m| at(value.span(), m))?;
@@ -139,8 +145,15 @@ impl Scenario {
             drl_controller::parse_scheme(&scheme.kind)
                 .map_err(|m| anyhow::anyhow!("scheme {}: {m}", scheme.name))?;
             for (name, value) in &scheme.params {
-                if ["task", "scheme", "source", "seed", "max_episodes", "policy_out"]
-                    .contains(&name.as_str())
+                if [
+                    "task",
+                    "scheme",
+                    "source",
+                    "seed",
+                    "max_episodes",
+                    "policy_out",
+                ]
+                .contains(&name.as_str())
                 {
                     return Err(at(
                         value.span(),
@@ -162,7 +175,11 @@ impl Scenario {
         for n in names {
             if !self.schemes.iter().any(|s| &s.name == n) {
                 let known: Vec<_> = self.schemes.iter().map(|s| s.name.as_str()).collect();
-                bail!("no scheme \"{n}\" in {} (it has {})", self.name, known.join(", "));
+                bail!(
+                    "no scheme \"{n}\" in {} (it has {})",
+                    self.name,
+                    known.join(", ")
+                );
             }
         }
         Ok(self

@@ -63,11 +63,17 @@ impl Inputs {
                 .variable(name)
                 .ok_or_else(|| anyhow!("{}: the FMU has no variable {name}", path.display()))?;
             if var.causality != "input" {
-                bail!("{}: {name} is not an input (it is {})", path.display(), var.causality);
+                bail!(
+                    "{}: {name} is not an input (it is {})",
+                    path.display(),
+                    var.causality
+                );
             }
             columns.push(InputColumn {
                 vr: var.value_reference,
-                ty: var.var_type().ok_or_else(|| anyhow!("{name} has no type"))?,
+                ty: var
+                    .var_type()
+                    .ok_or_else(|| anyhow!("{name} has no type"))?,
                 continuous: var.variability == "continuous",
                 values: Vec::new(),
             });
@@ -108,7 +114,10 @@ impl Inputs {
     /// Sets every input to its value at `t`.
     fn apply(&self, slave: &mut dyn Slave, t: f64) -> anyhow::Result<()> {
         let eps = 1e-9 * t.abs().max(1.0);
-        let k = self.times.partition_point(|&ti| ti <= t + eps).saturating_sub(1);
+        let k = self
+            .times
+            .partition_point(|&ti| ti <= t + eps)
+            .saturating_sub(1);
         for c in &self.columns {
             let mut x = c.values[k];
             if c.continuous && k + 1 < self.times.len() && t > self.times[k] {

@@ -1,6 +1,364 @@
-//! `naodrl export-ssp` (being written).
-use std::path::Path;
-/// Writes the closed loop as an SSP file.
-pub fn export_ssp(_scenario: &Path, _scheme: Option<&str>, _out: &Path) -> anyhow::Result<()> {
-    anyhow::bail!("export-ssp is not built yet")
+//! `naodrl export-ssp`: the closed loop as an SSP 1.0 file, so any SSP importer (fmpy's
+//! `simulate_ssp`, OMSimulator, ...) can run our experiment without our master.
+//!
+//! The file is a zip of `SystemStructure.ssd` and `resources/{DrlController,NaoPlant}.fmu`.
+//! The system has two components, `controller` and `plant`. Their connectors are every input
+//! and output of the models' own variable tables, so the SSD cannot drift from the
+//! modelDescription.xml that [`crate::pack`] generates from the same tables. Connections join
+//! each input to the output of the same name on the other component (plant `rho` ...
+//! `done` to the controller, controller `vx`, `vy`, `vtheta` to the plant); an input without a
+//! partner is an error, not a silently open loop. The scheme's parameters are the runner's
+//! for run 0 ([`crate::runner::job::controller_params`], [`crate::runner::job::plant_params`]),
+//! inline as ssv ParameterSets in each component's ParameterBindings, typed by the variable
+//! table (a Real written `29` in TOML is still an `ssv:Real`). `policy_out` is left out: it
+//! names a file of the runner's output directory, which an SSP importer does not have.
+//!
+//! A master that steps both components and then exchanges values (Jacobi, as fmpy does) gives
+//! the loop one control period of command latency on top of what our Gauss-Seidel master
+//! ([`crate::master`]) sees; learning still works, a little slower.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use drl_controller::ControllerModel;
+use fmi2::{Causality, Model, VarType, Variable};
+use nao_plant::PlantModel;
+use zip::write::SimpleFileOptions;
+
+use crate::cli::Via;
+use crate::runner::job::{controller_params, plant_params};
+use crate::runner::{Job, Plan};
+use crate::scenario::{Scenario, Value};
+
+/// The component names inside the SSD (and the prefixes of fmpy's `parameter_set` names).
+pub const CONTROLLER: &str = "controller";
+/// See [`CONTROLLER`].
+pub const PLANT: &str = "plant";
+
+/// Writes the closed loop of `scheme` (default: the scenario's first) as an SSP file, and
+/// prints its path.
+pub fn export_ssp(scenario: &Path, scheme: Option<&str>, out: &Path) -> anyhow::Result<()> {
+    let scenario = Scenario::load(scenario)?;
+    let index = match scheme {
+        Some(name) => {
+            let chosen = scenario.select(&[name.to_owned()])?;
+            scenario
+                .schemes
+                .iter()
+                .position(|s| s.name == chosen[0].name)
+                .context("a selected scheme is in the scenario")?
+        }
+        None => 0,
+    };
+    let ssd = system_structure(&scenario, index)?;
+    let fmus = tempfile::tempdir().context("creating a temporary directory")?;
+    let packed = crate::pack::pack(fmus.path())?;
+    write_ssp(out, &ssd, &packed)?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+/// The zip: the SSD first (deflated), then the FMUs stored as they are (already compressed).
+fn write_ssp(out: &Path, ssd: &str, fmus: &[PathBuf]) -> anyhow::Result<()> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let deflated =
+        SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let stored = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    zip.start_file("SystemStructure.ssd", deflated)?;
+    zip.write_all(ssd.as_bytes())?;
+    for fmu in fmus {
+        let name = fmu
+            .file_name()
+            .context("a packed FMU has a file name")?
+            .to_string_lossy();
+        let bytes = std::fs::read(fmu).with_context(|| format!("reading {}", fmu.display()))?;
+        zip.start_file(format!("resources/{name}"), stored)?;
+        zip.write_all(&bytes)?;
+    }
+    zip.finish()
+        .with_context(|| format!("finishing {}", out.display()))?;
+    Ok(())
+}
+
+/// One component of the system: its name, FMU and variable table, and its parameters.
+struct Component {
+    name: &'static str,
+    fmu: &'static str,
+    vars: Vec<Variable>,
+    params: Vec<(String, Value)>,
+}
+
+/// `SystemStructure.ssd` for scheme `scheme` (an index into the scenario), run 0.
+pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<String> {
+    let Some(spec) = scenario.schemes.get(scheme) else {
+        bail!("scheme index {scheme} is out of range");
+    };
+    let plan = Plan {
+        scenario: scenario.clone(),
+        schemes: vec![scheme],
+        runs: 1,
+        episodes: scenario.episodes,
+        seed: scenario.seed,
+        via: Via::Native,
+        jobs: 1,
+        out: PathBuf::new(),
+        resume: false,
+        checkpoint_every: 0,
+        telemetry: None,
+        progress: false,
+    };
+    let job = Job { scheme, run: 0 };
+    let components = [
+        Component {
+            name: CONTROLLER,
+            fmu: "resources/DrlController.fmu",
+            vars: ControllerModel::variables(),
+            params: controller_params(&plan, &job)
+                .into_iter()
+                .filter(|(name, _)| name != "policy_out")
+                .collect(),
+        },
+        Component {
+            name: PLANT,
+            fmu: "resources/NaoPlant.fmu",
+            vars: PlantModel::variables(),
+            params: plant_params(&plan, &job),
+        },
+    ];
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+         xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
+         xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+         version=\"1.0\" name=\"{}\" generationTool=\"naodrl\">",
+        escape(&format!("{} {}", scenario.name, spec.name))
+    );
+    let _ = writeln!(x, "  <ssd:System name=\"{}\">", escape(&scenario.task));
+    x.push_str("    <ssd:Elements>\n");
+    for c in &components {
+        component_xml(&mut x, c)?;
+    }
+    x.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
+    for (from, to) in [
+        (&components[1], &components[0]),
+        (&components[0], &components[1]),
+    ] {
+        for input in to.vars.iter().filter(|v| v.causality == Causality::Input) {
+            let Some(output) = from
+                .vars
+                .iter()
+                .find(|v| v.causality == Causality::Output && v.name == input.name)
+            else {
+                bail!(
+                    "{} input {} has no {} output to connect",
+                    to.name,
+                    input.name,
+                    from.name
+                );
+            };
+            if output.var_type != input.var_type {
+                bail!(
+                    "{} {} and {} {} differ in type",
+                    from.name,
+                    output.name,
+                    to.name,
+                    input.name
+                );
+            }
+            let _ = writeln!(
+                x,
+                "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" \
+                 endElement=\"{}\" endConnector=\"{}\"/>",
+                from.name,
+                escape(&output.name),
+                to.name,
+                escape(&input.name)
+            );
+        }
+    }
+    x.push_str("    </ssd:Connections>\n  </ssd:System>\n");
+    x.push_str("  <ssd:DefaultExperiment startTime=\"0\"/>\n");
+    x.push_str("</ssd:SystemStructureDescription>\n");
+    Ok(x)
+}
+
+/// A component: its connectors and its parameter binding.
+fn component_xml(x: &mut String, c: &Component) -> anyhow::Result<()> {
+    let _ = writeln!(
+        x,
+        "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"{}\">",
+        c.name, c.fmu
+    );
+    x.push_str("        <ssd:Connectors>\n");
+    for v in &c.vars {
+        let kind = match v.causality {
+            Causality::Input => "input",
+            Causality::Output => "output",
+            _ => continue,
+        };
+        let _ = writeln!(
+            x,
+            "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>",
+            escape(&v.name),
+            v.var_type.name()
+        );
+    }
+    x.push_str("        </ssd:Connectors>\n        <ssd:ParameterBindings>\n");
+    x.push_str("          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n");
+    let _ = writeln!(
+        x,
+        "              <ssv:ParameterSet version=\"1.0\" name=\"{}\">\n                <ssv:Parameters>",
+        c.name
+    );
+    for (name, value) in &c.params {
+        let Some(var) = c
+            .vars
+            .iter()
+            .find(|v| &v.name == name && v.causality == Causality::Parameter)
+        else {
+            bail!("{} has no parameter {name}", c.name);
+        };
+        let _ =
+            writeln!(
+            x,
+            "                  <ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"/></ssv:Parameter>",
+            escape(name),
+            var.var_type.name(),
+            escape(&typed_value(var.var_type, value).with_context(|| format!("{} {name}", c.name))?)
+        );
+    }
+    x.push_str("                </ssv:Parameters>\n              </ssv:ParameterSet>\n");
+    x.push_str("            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n");
+    x.push_str("        </ssd:ParameterBindings>\n      </ssd:Component>\n");
+    Ok(())
+}
+
+/// A value as the xs type of `ty` spells it (xs:double, xs:int, xs:boolean, xs:string).
+fn typed_value(ty: VarType, value: &Value) -> anyhow::Result<String> {
+    Ok(match (ty, value) {
+        (VarType::Real, Value::Real(r)) if r.is_finite() => format!("{r:?}"),
+        (VarType::Real, Value::Int(i)) => format!("{:?}", *i as f64),
+        (VarType::Integer, Value::Int(i)) => i32::try_from(*i)
+            .context("out of the Integer range")?
+            .to_string(),
+        (VarType::Boolean, Value::Bool(b)) => b.to_string(),
+        (VarType::String, Value::Text(s)) => s.clone(),
+        _ => bail!("{value:?} is not a {}", ty.name()),
+    })
+}
+
+/// XML attribute escaping.
+fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kicking() -> Scenario {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/kicking-2d.toml");
+        Scenario::load(&path).unwrap()
+    }
+
+    fn neash(s: &Scenario) -> usize {
+        s.schemes
+            .iter()
+            .position(|x| x.name == "NeASh-SrcHQ")
+            .unwrap()
+    }
+
+    #[test]
+    fn the_loop_is_closed_both_ways() {
+        let s = kicking();
+        let ssd = system_structure(&s, neash(&s)).unwrap();
+        let to_controller = ssd.matches("startElement=\"plant\"").count();
+        let to_plant = ssd.matches("startElement=\"controller\"").count();
+        assert_eq!((to_controller, to_plant), (8, 3), "{ssd}");
+        for name in [
+            "rho",
+            "gamma",
+            "phi",
+            "psi",
+            "reward_x",
+            "reward_y",
+            "reward_theta",
+            "done",
+        ] {
+            assert!(ssd.contains(&format!(
+                "startElement=\"plant\" startConnector=\"{name}\" endElement=\"controller\" \
+                 endConnector=\"{name}\""
+            )));
+        }
+        assert!(ssd.contains("<ssd:Connector name=\"done\" kind=\"output\"><ssc:Boolean/>"));
+        assert!(ssd.contains("<ssd:Connector name=\"updates\" kind=\"output\"><ssc:Integer/>"));
+        assert!(ssd.contains("<ssd:Connector name=\"vx\" kind=\"input\"><ssc:Real/>"));
+    }
+
+    #[test]
+    fn parameters_are_the_runners_typed_by_the_table() {
+        let s = kicking();
+        let ssd = system_structure(&s, neash(&s)).unwrap();
+        // dec = 29.0 and neash_rho = 25.0 in the file; max_episodes and the strings by the runner.
+        for p in [
+            "name=\"dec\"><ssv:Real value=\"29.0\"/>",
+            "name=\"neash_rho\"><ssv:Real value=\"25.0\"/>",
+            "name=\"scheme\"><ssv:String value=\"NeASh\"/>",
+            "name=\"source\"><ssv:String value=\"kicking-hq\"/>",
+            "name=\"max_episodes\"><ssv:Integer value=\"2000\"/>",
+            "name=\"noise\"><ssv:Real value=\"0.01\"/>",
+        ] {
+            assert!(ssd.contains(p), "{p} missing in\n{ssd}");
+        }
+        assert!(!ssd.contains("policy_out"));
+        // Both components get a seed, and they differ (the runner's roles).
+        let seeds: Vec<&str> = ssd
+            .match_indices("name=\"seed\"><ssv:Integer value=\"")
+            .map(|(i, m)| ssd[i + m.len()..].split('"').next().unwrap())
+            .collect();
+        assert_eq!(seeds.len(), 2);
+        assert_ne!(seeds[0], seeds[1]);
+    }
+
+    #[test]
+    fn values_are_spelt_as_xml_schema_types() {
+        assert_eq!(typed_value(VarType::Real, &Value::Int(29)).unwrap(), "29.0");
+        assert_eq!(
+            typed_value(VarType::Real, &Value::Real(0.01)).unwrap(),
+            "0.01"
+        );
+        assert_eq!(
+            typed_value(VarType::Boolean, &Value::Bool(false)).unwrap(),
+            "false"
+        );
+        assert!(typed_value(VarType::Integer, &Value::Int(1 << 40)).is_err());
+        assert!(typed_value(VarType::Real, &Value::Real(f64::NAN)).is_err());
+        assert!(typed_value(VarType::Integer, &Value::Text("3".into())).is_err());
+        assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+    }
+
+    #[test]
+    fn an_out_of_range_scheme_is_an_error() {
+        let s = kicking();
+        assert!(system_structure(&s, s.schemes.len()).is_err());
+    }
 }

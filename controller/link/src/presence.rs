@@ -53,7 +53,9 @@ impl PresenceWatch {
                 eprintln!("{who}: {} {what}", sample.key_expr());
             })
             .wait()
-            .map_err(LinkError::zenoh(format!("declare liveliness subscriber {key_expr}")))?;
+            .map_err(LinkError::zenoh(format!(
+                "declare liveliness subscriber {key_expr}"
+            )))?;
         Ok(Self {
             counts,
             _subscriber: subscriber,

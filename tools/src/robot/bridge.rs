@@ -4,9 +4,9 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
 use link::bridge::{Bridge, BridgeConfig, BridgeParams};
+use link::keys;
 use link::presence::PresenceWatch;
 use link::telemetry::TelemetryPublisher;
-use link::keys;
 
 use super::policy::{limits_of, load_controller, scheme_name, Online, SharedPolicy};
 use super::{open_session, write_json, Stopper};
@@ -16,19 +16,32 @@ use crate::cli::RobotArgs;
 /// writes `--stats` and `--save-policy`, and returns.
 pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        anyhow::bail!("--timeout must be a positive number of seconds, got {}", args.timeout);
+        anyhow::bail!(
+            "--timeout must be a positive number of seconds, got {}",
+            args.timeout
+        );
     }
     let stopper = Stopper::install(args.duration)?;
     let controller = load_controller(args.policy.as_deref(), args.learn, args.seed)?;
+    if args.max_state_age.is_nan() || args.max_state_age <= 0.0 {
+        anyhow::bail!(
+            "--max-state-age must be positive, got {}",
+            args.max_state_age
+        );
+    }
     let params = BridgeParams {
         watchdog_s: args.timeout,
+        max_state_age_s: args.max_state_age,
         limits: limits_of(controller.config()),
         ..BridgeParams::default()
     };
     let scheme = scheme_name(controller.config().scheme);
     let session = open_session(args.endpoint.as_deref(), args.zenoh_config.as_deref())?;
     let telemetry = TelemetryPublisher::new(&session, &args.robot, args.telemetry_decimation)?;
-    let policy = SharedPolicy(Arc::new(Mutex::new(Online::new(controller, Some(telemetry)))));
+    let policy = SharedPolicy(Arc::new(Mutex::new(Online::new(
+        controller,
+        Some(telemetry),
+    ))));
     let who = format!("naodrl robot {}", args.robot);
     let robot_presence = PresenceWatch::start(&session, &keys::alive_robot(&args.robot)?, &who)?;
     let config = BridgeConfig {

@@ -9,7 +9,12 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// The message type names `naodrl msg` takes.
-pub const KINDS: [&str; 4] = ["robot_state", "walk_command", "step_telemetry", "episode_summary"];
+pub const KINDS: [&str; 4] = [
+    "robot_state",
+    "walk_command",
+    "step_telemetry",
+    "episode_summary",
+];
 
 fn encode<M: LcmMessage + DeserializeOwned>(json: &str) -> anyhow::Result<Vec<u8>> {
     let m: M = serde_json::from_str(json).with_context(|| format!("JSON of {}", M::TYPE_NAME))?;
@@ -46,9 +51,14 @@ pub fn decode_bytes(kind: &str, bytes: &[u8]) -> anyhow::Result<String> {
 /// `encode`: JSON on stdin, LCM bytes on stdout; `decode`: the reverse.
 pub fn msg(direction: &str, kind: &str) -> anyhow::Result<()> {
     let mut input = Vec::new();
-    std::io::stdin().read_to_end(&mut input).context("reading stdin")?;
+    std::io::stdin()
+        .read_to_end(&mut input)
+        .context("reading stdin")?;
     let out = match direction {
-        "encode" => encode_json(kind, std::str::from_utf8(&input).context("stdin is not UTF-8")?)?,
+        "encode" => encode_json(
+            kind,
+            std::str::from_utf8(&input).context("stdin is not UTF-8")?,
+        )?,
         "decode" => (decode_bytes(kind, &input)? + "\n").into_bytes(),
         other => anyhow::bail!("direction must be encode or decode, got {other:?}"),
     };
@@ -68,7 +78,10 @@ mod tests {
         let bytes = encode_json("walk_command", json).unwrap();
         assert_eq!(&bytes[..8], &WalkCommand::FINGERPRINT.to_be_bytes());
         let back = decode_bytes("walk_command", &bytes).unwrap();
-        assert_eq!(back, r#"{"utime":5,"seq":2,"vx":100.5,"vy":-3.25,"vtheta":0.001,"ttl_ms":600}"#);
+        assert_eq!(
+            back,
+            r#"{"utime":5,"seq":2,"vx":100.5,"vy":-3.25,"vtheta":0.001,"ttl_ms":600}"#
+        );
     }
 
     #[test]

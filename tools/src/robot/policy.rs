@@ -132,16 +132,24 @@ pub fn scheme_name(s: Scheme) -> &'static str {
 /// The bridge's controller: the policy file if given (frozen unless `learn`); without one,
 /// the kicking high-quality source alone (SourceOnly), or, with `learn`, a fresh
 /// NeASh learner transferring from that source.
-pub fn load_controller(policy: Option<&Path>, learn: bool, seed: u64) -> anyhow::Result<Controller> {
+pub fn load_controller(
+    policy: Option<&Path>,
+    learn: bool,
+    seed: u64,
+) -> anyhow::Result<Controller> {
     let mut c = match policy {
         Some(path) => {
-            let bytes =
-                std::fs::read(path).with_context(|| format!("reading policy {}", path.display()))?;
+            let bytes = std::fs::read(path)
+                .with_context(|| format!("reading policy {}", path.display()))?;
             Controller::from_policy(&bytes, seed)
                 .with_context(|| format!("loading policy {}", path.display()))?
         }
         None => {
-            let scheme = if learn { Scheme::NeASh } else { Scheme::SourceOnly };
+            let scheme = if learn {
+                Scheme::NeASh
+            } else {
+                Scheme::SourceOnly
+            };
             Controller::new(kicking(scheme, SourceQuality::High, Simulator::TwoD), seed)
                 .context("building the kicking controller")?
         }

@@ -100,7 +100,10 @@ impl Emulator {
             GateState::Active => {
                 self.counters.applied_commands += 1;
                 // Checked apart from the gate: a command past its expiry must never walk.
-                if self.last_command.is_some_and(|c| c.expires_at_us() < now_us) {
+                if self
+                    .last_command
+                    .is_some_and(|c| c.expires_at_us() < now_us)
+                {
                     self.counters.expired_applied += 1;
                 }
             }
@@ -190,7 +193,11 @@ fn plant_for(task: &str, seed: u64) -> anyhow::Result<Plant> {
 }
 
 fn impair_params(args: &RobotSimArgs, stream: u64) -> anyhow::Result<ImpairParams> {
-    for (name, p) in [("loss", args.loss), ("duplicate", args.duplicate), ("reorder", args.reorder)] {
+    for (name, p) in [
+        ("loss", args.loss),
+        ("duplicate", args.duplicate),
+        ("reorder", args.reorder),
+    ] {
         if !(0.0..=1.0).contains(&p) {
             anyhow::bail!("--{name} must be a probability in 0..=1, got {p}");
         }
@@ -219,7 +226,10 @@ fn us(s: f64) -> i64 {
 /// `--stats` at exit.
 pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        anyhow::bail!("--timeout must be a positive number of seconds, got {}", args.timeout);
+        anyhow::bail!(
+            "--timeout must be a positive number of seconds, got {}",
+            args.timeout
+        );
     }
     let stopper = Stopper::install(args.duration)?;
     let plant = plant_for(&args.task, args.seed)?;
@@ -260,15 +270,20 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         "{who}: {} plant (seed {}), {}, gate timeout {} s, state on {state_key}",
         args.task,
         args.seed,
-        if args.realtime { "real time" } else { "lock-step" },
+        if args.realtime {
+            "real time"
+        } else {
+            "lock-step"
+        },
         args.timeout
     );
 
     let timeout_us = us(args.timeout);
-    let send = |emu: &mut Emulator, outbound: &mut Impairer<Vec<u8>>, now: i64| -> anyhow::Result<()> {
-        outbound.push(emu.state(now).encode()?, now);
-        Ok(())
-    };
+    let send =
+        |emu: &mut Emulator, outbound: &mut Impairer<Vec<u8>>, now: i64| -> anyhow::Result<()> {
+            outbound.push(emu.state(now).encode()?, now);
+            Ok(())
+        };
     let mut now = now_us();
     send(&mut emu, &mut outbound, now)?;
     let mut last_step = now;
@@ -308,7 +323,11 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
             ended = emu.step(now);
         }
         // Real time keeps its own cadence; lock-step counts from this step.
-        last_step = if args.realtime { last_step + period_us } else { now };
+        last_step = if args.realtime {
+            last_step + period_us
+        } else {
+            now
+        };
         fresh = false;
         if ended && args.episodes.is_some_and(|n| emu.counters().episodes >= n) {
             break StopCause::Done;
@@ -328,8 +347,7 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         value["stop"] = cause.name().into();
         value["impair_commands"] = serde_json::to_value(inbound.stats())?;
         value["impair_states"] = serde_json::to_value(outbound.stats())?;
-        value["bridge_presence"] =
-            serde_json::json!({"appeared": bridge_presence.appeared(), "left": bridge_presence.left()});
+        value["bridge_presence"] = serde_json::json!({"appeared": bridge_presence.appeared(), "left": bridge_presence.left()});
         write_json(path, &value)?;
     }
     drop(bridge_presence);

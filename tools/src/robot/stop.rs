@@ -56,8 +56,12 @@ impl Stopper {
             .clone()
             .map_err(|e| anyhow::anyhow!("installing the signal handler: {e}"))?;
         let deadline = match duration_s {
-            Some(d) if d.is_finite() && d >= 0.0 => Some(Instant::now() + Duration::from_secs_f64(d)),
-            Some(d) => anyhow::bail!("--duration must be a non-negative number of seconds, got {d}"),
+            Some(d) if d.is_finite() && d >= 0.0 => {
+                Some(Instant::now() + Duration::from_secs_f64(d))
+            }
+            Some(d) => {
+                anyhow::bail!("--duration must be a non-negative number of seconds, got {d}")
+            }
             None => None,
         };
         Ok(Self { deadline })

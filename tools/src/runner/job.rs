@@ -131,18 +131,51 @@ pub fn plant_params(plan: &Plan, job: &Job) -> Vec<(String, Value)> {
     p
 }
 
-/// Runs one job to its last episode, from its checkpoint when resuming.
-pub fn run_job(ctx: &Context, job: &Job, progress: &dyn Fn(u64)) -> anyhow::Result<JobOutcome> {
+/// The two packed FMUs, unpacked and loaded once per worker thread and instantiated per job
+/// (an FMU unpacks tens of megabytes; its instances are independent).
+pub struct LoadedFmus {
+    controller: Fmu,
+    plant: Fmu,
+    cvars: VarMap,
+    pvars: VarMap,
+}
+
+impl LoadedFmus {
+    /// Loads `DrlController.fmu` and `NaoPlant.fmu` from `dir`.
+    pub fn load(dir: &Path) -> anyhow::Result<LoadedFmus> {
+        let controller = Fmu::load(&dir.join("DrlController.fmu"))?;
+        let plant = Fmu::load(&dir.join("NaoPlant.fmu"))?;
+        Ok(LoadedFmus {
+            cvars: VarMap::from_description(controller.model_description()),
+            pvars: VarMap::from_description(plant.model_description()),
+            controller,
+            plant,
+        })
+    }
+}
+
+/// Runs one job to its last episode, from its checkpoint when resuming. FMU runs load the
+/// FMUs into `fmus` on first use.
+pub fn run_job(
+    ctx: &Context,
+    job: &Job,
+    fmus: &mut Option<LoadedFmus>,
+    progress: &dyn Fn(u64),
+) -> anyhow::Result<JobOutcome> {
     let name = format!("{}-{}", ctx.plan.scenario.schemes[job.scheme].name, job.run);
     match (ctx.plan.via, ctx.fmu_dir) {
         (Via::Fmu, Some(dir)) => {
-            let cfmu = Fmu::load(&dir.join("DrlController.fmu"))?;
-            let pfmu = Fmu::load(&dir.join("NaoPlant.fmu"))?;
-            let cvars = VarMap::from_description(cfmu.model_description());
-            let pvars = VarMap::from_description(pfmu.model_description());
-            let c = cfmu.instantiate(&format!("controller-{name}"), false, false)?;
-            let p = pfmu.instantiate(&format!("plant-{name}"), false, false)?;
-            drive(ctx, job, c, p, &cvars, &pvars, progress)
+            if fmus.is_none() {
+                *fmus = Some(LoadedFmus::load(dir)?);
+            }
+            let f = fmus.as_ref().expect("loaded above");
+            let c = f
+                .controller
+                .instantiate(&format!("controller-{name}"), false, false)?;
+            let p = f
+                .plant
+                .instantiate(&format!("plant-{name}"), false, false)?;
+            drive(ctx, job, c, p, &f.cvars, &f.pvars, progress)
         }
         _ => {
             let cvars = VarMap::from_variables(&ControllerModel::variables());

@@ -149,12 +149,15 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
     };
     std::thread::scope(|scope| {
         for _ in 0..plan.jobs.clamp(1, jobs.len().max(1)) {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(job) = jobs.get(k) else { break };
-                let bar = &bars.per_scheme[&job.scheme];
-                let outcome = run_or_reuse(&ctx, job, bar);
-                results.lock().expect("no worker panics holding it")[k] = Some(outcome);
+            scope.spawn(|| {
+                let mut fmus = None;
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(k) else { break };
+                    let bar = &bars.per_scheme[&job.scheme];
+                    let outcome = run_or_reuse(&ctx, job, &mut fmus, bar);
+                    results.lock().expect("no worker panics holding it")[k] = Some(outcome);
+                }
             });
         }
     });
@@ -192,7 +195,12 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
 }
 
 /// A finished job's records from disk (on `--resume`), or the job run now.
-fn run_or_reuse(ctx: &job::Context, job: &Job, bar: &ProgressBar) -> anyhow::Result<JobOutcome> {
+fn run_or_reuse(
+    ctx: &job::Context,
+    job: &Job,
+    fmus: &mut Option<job::LoadedFmus>,
+    bar: &ProgressBar,
+) -> anyhow::Result<JobOutcome> {
     let scheme: &SchemeSpec = &ctx.plan.scenario.schemes[job.scheme];
     let file = run_file(&ctx.plan.out, &scheme.name, job.run);
     if ctx.plan.resume && file.exists() {
@@ -206,7 +214,7 @@ fn run_or_reuse(ctx: &job::Context, job: &Job, bar: &ProgressBar) -> anyhow::Res
         }
     }
     let started = Instant::now();
-    let mut outcome = run_job(ctx, job, &|n| bar.inc(n))?;
+    let mut outcome = run_job(ctx, job, fmus, &|n| bar.inc(n))?;
     outcome.wall_s = started.elapsed().as_secs_f64();
     write_atomically(&file, |w| {
         let mut writer = EpisodeWriter::new(w, true)?;

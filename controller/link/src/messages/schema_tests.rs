@@ -460,7 +460,7 @@ mod lcm_gen_known_answers {
     #[test]
     fn base_hashes_match_lcm_gen() {
         let rot = |b: u64| b.rotate_left(1);
-        assert_eq!(RobotState::FINGERPRINT, rot(0xea87_4d72_6c24_3e76));
+        assert_eq!(RobotState::FINGERPRINT, rot(0xa5e7_08ef_d99c_91ea));
         assert_eq!(WalkCommand::FINGERPRINT, rot(0x744f_6bbc_c7c6_ab55));
         assert_eq!(StepTelemetry::FINGERPRINT, rot(0xccae_2a8f_14ab_334f));
         assert_eq!(EpisodeSummary::FINGERPRINT, rot(0x8d5e_4eb1_9626_fd82));
@@ -475,9 +475,10 @@ mod lcm_gen_known_answers {
                     409770000000000000000003405e0000000000000000000000000000c03e000000000000000000\
                     03bff8000000000000bff8000000000000bff80000000000003fd00000000000003fe000000000\
                     0000";
-        let state = "d50e9ae4d8487ced00060a2418202240000000000000002a000000056e616f31004089640000\
+        let state = "4bce11dfb33923d500060a2418202240000000000000002a000000056e616f31004089640000\
                      000000c02880000000000040408000000000004097700000000000014024000000000000c034\
-                     0000000000004046800000000000";
+                     00000000000040468000000000004054000000000000c0160000000000004028000000000000\
+                     000000000000000701bfe00000000000003fd00000000000004049000000000000";
         let episode = "1abc9d632c4dfb0500000000000000090000000a6b69636b2d32303234000000000944524c\
                        2d436f5368000000000300000000000007cf00000138c07a14000000000000000005676f61\
                        6c000140290000000000004008000000000000404b6000000000003f847ae147ae147b3f94\
@@ -487,6 +488,7 @@ mod lcm_gen_known_answers {
         assert_eq!(sample_state().encode().unwrap(), hex(state));
         assert_eq!(sample_episode().encode().unwrap(), hex(episode));
         assert_eq!(WalkCommand::decode(&hex(walk)).unwrap(), sample_command());
+        assert_eq!(RobotState::decode(&hex(state)).unwrap(), sample_state());
         assert_eq!(
             EpisodeSummary::decode(&hex(episode)).unwrap(),
             sample_episode()
