@@ -133,6 +133,15 @@ fn kicking_end_conditions() {
     let o = run_until_done(&mut plant, 100, |_| [0.0, 0.0, 30.0]);
     assert_eq!(o.end, EndCause::GammaLimit);
     assert!(o.obs[1].abs() > 119.0 && o.obs[1].abs() < 130.0);
+    // Losing the ball costs the step reward for ever: -(rho/2000 + |gamma|/90 + |phi|/90)
+    // / (1 - 0.99), at least 100 times a step's cost, so ending early never pays.
+    let step = -(o.obs[0] / 2000.0 + o.obs[1].abs() / 90.0 + o.obs[2].abs() / 90.0);
+    assert!(
+        (o.rewards[0] - 100.0 * step).abs() < 0.02 * 100.0 * step.abs(),
+        "{} vs {}",
+        o.rewards[0],
+        100.0 * step
+    );
     // Phi limit: standing beyond the ball.
     let mut plant = kicking(KickingParams::default());
     place(&mut plant, 1000.0, 0.0, 170.0);

@@ -69,6 +69,13 @@ pub struct KickingParams {
     pub goal_bonus_scale: f64,
     /// Shaping: bonus of a missed push at psi_error = 0 (ours; the notes leave it open). 20.
     pub miss_bonus: f64,
+    /// Losing the ball (robot out, |gamma| or |phi| past its limit) ends the episode with the
+    /// step reward divided by `1 - failure_discount`: the return of staying in that state for
+    /// ever. Ours: Eq. 2 says nothing of these ends, and with the plain step reward a learner
+    /// gains by ending an episode early (its return stops falling), which it learns to do
+    /// once a source stops guiding it. 0.99, the learners' discount; 0 gives the plain step
+    /// reward.
+    pub failure_discount: f64,
 }
 
 impl Default for KickingParams {
@@ -92,6 +99,7 @@ impl Default for KickingParams {
             goal_bonus: 200.0,
             goal_bonus_scale: 500.0,
             miss_bonus: 20.0,
+            failure_discount: 0.99,
         }
     }
 }
@@ -123,6 +131,12 @@ impl KickingParams {
         check_range("kicking.goal_bonus", self.goal_bonus, -1e6, 1e6)?;
         check_range("kicking.goal_bonus_scale", self.goal_bonus_scale, 1e-6, 1e6)?;
         check_range("kicking.miss_bonus", self.miss_bonus, -1e6, 1e6)?;
+        check_range(
+            "kicking.failure_discount",
+            self.failure_discount,
+            0.0,
+            0.9999,
+        )?;
         // The farthest start must be on the field.
         let ball_x = field.length / 2.0 - self.ball_to_goal;
         let reach = self.start_rho[1];
@@ -239,6 +253,12 @@ impl Kicking {
         } else {
             None
         };
+        if matches!(
+            s.end,
+            Some(EndCause::RobotOut | EndCause::GammaLimit | EndCause::PhiLimit)
+        ) {
+            s.rewards = [r / (1.0 - p.failure_discount); 3];
+        }
         s
     }
 }
