@@ -495,3 +495,57 @@ def test_record_writes_an_lcm_log_that_lcm_eventlog_reads(naodrl_types, tmp_path
         for p in (sim, br, rec):
             if p is not None:
                 stop(p, signal.SIGKILL)
+
+
+def test_runner_and_controller_fmu_telemetry_reach_a_python_subscriber(
+    naodrl_types, controller_fmu, tmp_path
+):
+    """`naodrl run --telemetry` and the controller FMU's `telemetry` parameter publish what
+    an eclipse-zenoh client hears and lcm-gen's classes decode: one episode summary per
+    episode, matching episodes.csv, and decimated step telemetry."""
+    import csv
+
+    port = free_port()
+    session = listening_session(port)
+    try:
+        episodes = Inbox(session, "naodrl/*/episode")
+        steps = Inbox(session, "naodrl/*/telemetry")
+        env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
+        out = tmp_path / "run"
+        subprocess.run(
+            [BIN, "run", str(ROOT / "scenarios" / "kicking-2d.toml"), "--schemes", "NeASh-SrcHQ",
+             "--runs", "1", "--episodes", "20", "--telemetry", "--telemetry-decimation", "5",
+             "--quiet", "--out", str(out)],
+            env=env, check=True, timeout=120, capture_output=True,
+        )
+        deadline = time.monotonic() + 10
+        while len(episodes.snapshot()) < 20 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        got = [naodrl_types.episode_summary_t.decode(b) for _, b in episodes.snapshot()]
+        rows = list(csv.DictReader(open(out / "episodes.csv")))
+        assert [g.episode for g in got] == list(range(20))
+        assert all(g.scheme == "NeASh-SrcHQ" and g.run == "kicking-2d" for g in got)
+        assert [g.steps for g in got] == [int(r["steps"]) for r in rows]
+        assert [g.goal for g in got] == [r["goal"] == "true" for r in rows]
+        total = sum(int(r["steps"]) for r in rows)
+        tele = [naodrl_types.step_telemetry_t.decode(b) for _, b in steps.snapshot()]
+        # Every 5th communication step (one more per episode: the done step).
+        assert abs(len(tele) - (total + 20) / 5) <= 2, (len(tele), total)
+        assert all(t.n_state == 4 and t.n_action == 3 and t.n_reward == 3 for t in tele)
+        assert all(0.0 <= t.epsilon <= 1.0 for t in tele)
+
+        # The controller FMU alone, telemetry on: every step published under its run id.
+        fmu_steps = Inbox(session, "naodrl/fmu-test/telemetry")
+        subprocess.run(
+            [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
+             "--set", "telemetry=true", "--set", "telemetry_decimation=1",
+             "--set", "run_id=fmu-test", "--out", str(tmp_path / "c.csv")],
+            env=env, check=True, timeout=60, capture_output=True,
+        )
+        deadline = time.monotonic() + 10
+        while len(fmu_steps.snapshot()) < 20 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        heard = [naodrl_types.step_telemetry_t.decode(b) for _, b in fmu_steps.snapshot()]
+        assert len(heard) == 20 and [h.step for h in heard] == list(range(20))
+    finally:
+        session.close()
