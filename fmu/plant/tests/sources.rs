@@ -1,40 +1,15 @@
-//! The authors' sources of knowledge, measured on the plant over 1000 episodes each.
-//!
-//! The linear sources formally live in the drl crate; here they are written inline, exactly
-//! as the research notes give them, to check the plant against the paper's figures.
+//! The authors' sources of knowledge (drl's presets of the research-notes formulas),
+//! measured on the plant over 1000 episodes each: the plant checked against the paper's
+//! figures, and drl's sources checked against the plant.
 
+use drl::source::LinearSource;
 use nao_plant::{DribblingParams, EndCause, EpisodeMetrics, Plant, PlantConfig, TaskConfig};
-
-/// Research notes, kicking HQ: if rho < 100 then vx = 120, vy = -0.9 phi, vth = -phi;
-/// else vx = 120, vy = -0.1 phi, vth = gamma.
-fn kick_hq([rho, gamma, phi, _]: [f64; 4]) -> [f64; 3] {
-    if rho < 100.0 {
-        [120.0, -0.9 * phi, -phi]
-    } else {
-        [120.0, -0.1 * phi, gamma]
-    }
-}
-
-/// Research notes, kicking LQ: always the second branch of HQ.
-fn kick_lq([_, gamma, phi, _]: [f64; 4]) -> [f64; 3] {
-    [120.0, -0.1 * phi, gamma]
-}
-
-/// Research notes, dribbling: vx = 1.3 rho - 0.5|gamma| - 0.5|phi|, vy = -9 phi,
-/// vth = 5 (gamma - 0.4 phi).
-fn dribble([rho, gamma, phi, _]: [f64; 4]) -> [f64; 3] {
-    [
-        1.3 * rho - 0.5 * gamma.abs() - 0.5 * phi.abs(),
-        -9.0 * phi,
-        5.0 * (gamma - 0.4 * phi),
-    ]
-}
 
 fn run(
     cfg: PlantConfig,
     seed: u64,
     episodes: usize,
-    policy: fn([f64; 4]) -> [f64; 3],
+    source: LinearSource,
 ) -> Vec<EpisodeMetrics> {
     let mut plant = Plant::new(cfg, seed).expect("valid config");
     let mut out = Vec::new();
@@ -43,7 +18,7 @@ fn run(
         if o.done {
             out.push(*plant.last_metrics().expect("metrics after done"));
         }
-        plant.step(&policy(o.obs));
+        plant.step(source.action(&o.obs).as_slice());
     }
     out
 }
@@ -54,8 +29,8 @@ fn rate(ms: &[EpisodeMetrics], pred: impl Fn(&EpisodeMetrics) -> bool) -> f64 {
 
 #[test]
 fn kicking_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
-    let hq = run(PlantConfig::default(), 1, 1000, kick_hq);
-    let lq = run(PlantConfig::default(), 1, 1000, kick_lq);
+    let hq = run(PlantConfig::default(), 1, 1000, LinearSource::kicking_hq());
+    let lq = run(PlantConfig::default(), 1, 1000, LinearSource::kicking_lq());
     let pushed =
         |m: &EpisodeMetrics| matches!(m.end, EndCause::Goal | EndCause::Wide | EndCause::Stopped);
     assert_eq!(rate(&hq, pushed), 1.0);
@@ -71,7 +46,7 @@ fn kicking_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
 #[test]
 fn dribbling_source_fitness() {
     let cfg = PlantConfig::with_task(TaskConfig::Dribbling(DribblingParams::default()));
-    let ms = run(cfg, 1, 1000, dribble);
+    let ms = run(cfg, 1, 1000, LinearSource::dribbling());
     let f: Vec<f64> = ms
         .iter()
         .map(|m| m.dribbling.expect("dribbling indices").fitness)
