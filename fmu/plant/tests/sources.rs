@@ -5,12 +5,7 @@
 use drl::source::LinearSource;
 use nao_plant::{DribblingParams, EndCause, EpisodeMetrics, Plant, PlantConfig, TaskConfig};
 
-fn run(
-    cfg: PlantConfig,
-    seed: u64,
-    episodes: usize,
-    source: LinearSource,
-) -> Vec<EpisodeMetrics> {
+fn run(cfg: PlantConfig, seed: u64, episodes: usize, source: LinearSource) -> Vec<EpisodeMetrics> {
     let mut plant = Plant::new(cfg, seed).expect("valid config");
     let mut out = Vec::new();
     while out.len() < episodes {
