@@ -34,59 +34,11 @@ pub enum Command {
         out: PathBuf,
     },
     /// Simulate any FMI 2.0 co-simulation FMU alone; the CSV has time first, then the outputs.
-    Simulate {
-        /// The FMU to simulate.
-        fmu: PathBuf,
-        /// Stop time in seconds.
-        #[arg(long)]
-        stop_time: f64,
-        /// Communication step size in seconds.
-        #[arg(long)]
-        step_size: f64,
-        /// Start time in seconds.
-        #[arg(long, default_value_t = 0.0)]
-        start_time: f64,
-        /// Input CSV: a `time` column, then one column per input variable, held between rows.
-        #[arg(long)]
-        input: Option<PathBuf>,
-        /// Parameter start values, NAME=VALUE (repeatable).
-        #[arg(long = "set", value_name = "NAME=VALUE")]
-        set: Vec<String>,
-        /// Output CSV.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Simulate(SimulateArgs),
     /// Run a scenario: every scheme, every run, and the reports.
     Run(RunArgs),
     /// Hill-climb scheme parameters on our plant and write the best as a scenario file.
-    Tune {
-        /// Scenario file.
-        scenario: PathBuf,
-        /// The scheme to tune.
-        #[arg(long)]
-        scheme: String,
-        /// Parameters to climb, one dimension per try.
-        #[arg(long, value_delimiter = ',', default_value = "dec,neash_rho")]
-        params: Vec<String>,
-        /// Runs per evaluation.
-        #[arg(long, default_value_t = 4)]
-        runs: usize,
-        /// Episodes per run (default: the scenario's).
-        #[arg(long)]
-        episodes: Option<usize>,
-        /// Hill-climbing passes over all parameters.
-        #[arg(long, default_value_t = 2)]
-        passes: usize,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Base seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Where to write the tuned scenario.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Tune(TuneArgs),
     /// Re-render the reports and plots of a finished run directory.
     Plot {
         /// A directory written by `naodrl run`.
@@ -284,4 +236,60 @@ pub struct RobotSimArgs {
     /// Loopback meeting endpoint instead of tcp/127.0.0.1:7447 (also NAODRL_ZENOH_ENDPOINT).
     #[arg(long)]
     pub endpoint: Option<String>,
+}
+
+/// Arguments of `naodrl simulate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SimulateArgs {
+    /// The FMU to simulate.
+    pub fmu: PathBuf,
+    /// Stop time in seconds.
+    #[arg(long)]
+    pub stop_time: f64,
+    /// Communication step size in seconds.
+    #[arg(long)]
+    pub step_size: f64,
+    /// Start time in seconds.
+    #[arg(long, default_value_t = 0.0)]
+    pub start_time: f64,
+    /// Input CSV: a `time` column, then one column per input variable, held between rows.
+    #[arg(long)]
+    pub input: Option<PathBuf>,
+    /// Parameter start values, NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `naodrl tune`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TuneArgs {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// The scheme to tune.
+    #[arg(long)]
+    pub scheme: String,
+    /// Parameters to climb, one dimension per try.
+    #[arg(long, value_delimiter = ',', default_value = "dec,neash_rho")]
+    pub params: Vec<String>,
+    /// Runs per evaluation.
+    #[arg(long, default_value_t = 4)]
+    pub runs: usize,
+    /// Episodes per run (default: the scenario's).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Hill-climbing passes over all parameters.
+    #[arg(long, default_value_t = 2)]
+    pub passes: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Base seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Where to write the tuned scenario.
+    #[arg(long)]
+    pub out: PathBuf,
 }

@@ -12,45 +12,9 @@ fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Simulate {
-            fmu,
-            stop_time,
-            step_size,
-            start_time,
-            input,
-            set,
-            out,
-        } => naodrl::simulate::simulate(&naodrl::simulate::SimulateArgs {
-            fmu,
-            start_time,
-            stop_time,
-            step_size,
-            input,
-            set,
-            out,
-        }),
+        Command::Simulate(args) => naodrl::simulate::simulate(&args),
         Command::Run(args) => naodrl::runner::run_command(&args).map(|_| ()),
-        Command::Tune {
-            scenario,
-            scheme,
-            params,
-            runs,
-            episodes,
-            passes,
-            jobs,
-            seed,
-            out,
-        } => naodrl::tune::tune(&naodrl::tune::TuneArgs {
-            scenario,
-            scheme,
-            params,
-            runs,
-            episodes,
-            passes,
-            jobs,
-            seed,
-            out,
-        }),
+        Command::Tune(args) => naodrl::tune::tune(&args),
         Command::Plot { dir } => {
             let png = naodrl::report::plot_dir(&dir)?;
             println!("{}", png.display());

@@ -4,7 +4,7 @@
 //! discrete; a continuous Real input is interpolated linearly, as fmpy does).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{anyhow, bail, Context};
 use fmi2::{Fmu, Slave, VarType};
@@ -12,24 +12,7 @@ use fmi2::{Fmu, Slave, VarType};
 use crate::master::{set_params, VarMap};
 use crate::scenario::Value;
 
-/// What `naodrl simulate` takes.
-#[derive(Debug, Clone)]
-pub struct SimulateArgs {
-    /// The FMU.
-    pub fmu: PathBuf,
-    /// Start time (s).
-    pub start_time: f64,
-    /// Stop time (s).
-    pub stop_time: f64,
-    /// Communication step (s).
-    pub step_size: f64,
-    /// Input CSV.
-    pub input: Option<PathBuf>,
-    /// NAME=VALUE start values.
-    pub set: Vec<String>,
-    /// Output CSV.
-    pub out: PathBuf,
-}
+pub use crate::cli::SimulateArgs;
 
 /// One input column: its variable and samples.
 struct InputColumn {

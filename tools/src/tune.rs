@@ -17,8 +17,6 @@
 //!
 //! The climbing ([`climb`]) is a pure function of an objective, tested on synthetic ones.
 
-use std::path::PathBuf;
-
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
 use fmi2::{Causality, Model, Start, VarType};
@@ -28,28 +26,7 @@ use crate::report::Better;
 use crate::runner::{self, Plan};
 use crate::scenario::Scenario;
 
-/// Arguments of `naodrl tune`.
-#[derive(Debug, Clone)]
-pub struct TuneArgs {
-    /// Scenario file.
-    pub scenario: PathBuf,
-    /// The scheme to tune.
-    pub scheme: String,
-    /// Controller parameters to climb (DrlController FMU names).
-    pub params: Vec<String>,
-    /// Runs per evaluation.
-    pub runs: usize,
-    /// Episodes per run (default: the scenario's).
-    pub episodes: Option<usize>,
-    /// Passes over all parameters.
-    pub passes: usize,
-    /// Worker threads (default: all cores).
-    pub jobs: Option<usize>,
-    /// Base seed (default: the scenario's).
-    pub seed: Option<u64>,
-    /// Where to write the tuned scenario.
-    pub out: PathBuf,
-}
+pub use crate::cli::TuneArgs;
 
 /// How a dimension moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
