@@ -51,7 +51,11 @@ pub enum PolicyError {
         needed: usize,
     },
     /// Not a naodrl file of the expected kind.
-    #[error("foreign file: magic {found:?}, expected {expected:?}")]
+    #[error(
+        "not a naodrl policy or snapshot: it starts with \"{}\", expected \"{}\"",
+        found.escape_ascii(),
+        expected.escape_ascii()
+    )]
     Magic {
         /// Magic found.
         found: [u8; 8],
