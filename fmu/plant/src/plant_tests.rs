@@ -225,8 +225,19 @@ fn mountain_car_pumping_reaches_the_goal_and_zero_does_not() {
     assert_eq!(o.end, EndCause::StepLimit);
     let m = plant.last_metrics().unwrap();
     assert_eq!(m.steps, 5000);
-    assert!(m.returns[0] > -400.0 && m.returns[1] == -5000.0);
-    assert_eq!(o.rewards, [0.0, -1.0, 0.0]);
+    assert!(m.returns[0] > -400.0);
+    // The limit truncates the task: y, still short of its goal, is charged -1 / (1 - 0.99)
+    // for the last step, as if it stayed short for ever.
+    assert!(
+        (o.rewards[1] + 100.0).abs() < 1e-9 && o.rewards[0] == 0.0,
+        "{:?}",
+        o.rewards
+    );
+    assert!(
+        (m.returns[1] + 4999.0 + 100.0).abs() < 1e-6,
+        "{}",
+        m.returns[1]
+    );
     assert!(
         (o.obs[2] + std::f64::consts::FRAC_PI_6).abs() < 1e-9,
         "zero force stays at the bottom"

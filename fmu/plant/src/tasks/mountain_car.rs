@@ -26,6 +26,12 @@ pub struct MountainCarParams {
     pub start: f64,
     /// Step limit of an episode. Notes: 5000.
     pub max_steps: u64,
+    /// At the step limit an agent still short of its goal gets `-1 / (1 - this)`, the return
+    /// of staying short for ever. Ours: the limit truncates the task, and with the plain -1
+    /// the learner's terminal update makes a stalled state look almost free, so a run that
+    /// stalls once stays stalled (Pardo et al. 2018, "Time limits in reinforcement
+    /// learning"). 0.99, the learners' discount; 0 gives the plain -1.
+    pub truncation_discount: f64,
 }
 
 impl Default for MountainCarParams {
@@ -39,6 +45,7 @@ impl Default for MountainCarParams {
             goal: 0.5,
             start: -std::f64::consts::FRAC_PI_6,
             max_steps: 5000,
+            truncation_discount: 0.99,
         }
     }
 }
@@ -69,6 +76,12 @@ impl MountainCarParams {
             self.x_range[1],
         )?;
         check_range("mountain_car.max_steps", self.max_steps as f64, 1.0, 1e12)?;
+        check_range(
+            "mountain_car.truncation_discount",
+            self.truncation_discount,
+            0.0,
+            0.9999,
+        )?;
         Ok(())
     }
 }
@@ -123,6 +136,9 @@ impl MountainCar {
         s.end = if self.reached[0] && self.reached[1] {
             Some(EndCause::BothAtGoal)
         } else if self.steps >= p.max_steps {
+            for r in &mut s.rewards[..2] {
+                *r /= 1.0 - p.truncation_discount;
+            }
             Some(EndCause::StepLimit)
         } else {
             None
