@@ -195,10 +195,12 @@ fn dribbling_end_conditions_and_indices() {
     let mut plant = dribbling();
     plant.soccer_world_mut().unwrap().walk.pose =
         Isometry2::new(Vector2::new(-4300.0, 0.0), std::f64::consts::PI);
-    assert_eq!(
-        run_until_done(&mut plant, 100, |_| [100.0, 0.0, 0.0]).end,
-        EndCause::RobotOut
-    );
+    let o = run_until_done(&mut plant, 100, |_| [100.0, 0.0, 0.0]);
+    assert_eq!(o.end, EndCause::RobotOut);
+    // Losing the ball for good costs every agent the fault state for ever: -1 / (1 - 0.99).
+    for r in o.rewards {
+        assert!((r + 100.0).abs() < 1e-9, "{:?}", o.rewards);
+    }
 }
 
 #[test]

@@ -38,6 +38,11 @@ pub struct DribblingParams {
     pub phi_th: f64,
     /// vx,max' / vx,max of Eq. 6. Paper: 0.9.
     pub vx_fraction: f64,
+    /// Losing the ball for good (ball or robot off the field) gives every agent
+    /// `-1 / (1 - failure_discount)`, the return of the fault state for ever. Ours: with the
+    /// plain -1 a learner ends its run of -1s by walking off the field, and learns to. 0.99,
+    /// the learners' discount; 0 gives the plain Eq. 6 rewards.
+    pub failure_discount: f64,
 }
 
 impl Default for DribblingParams {
@@ -53,6 +58,7 @@ impl Default for DribblingParams {
             gamma_th: 25.0,
             phi_th: 25.0,
             vx_fraction: 0.9,
+            failure_discount: 0.99,
         }
     }
 }
@@ -70,6 +76,12 @@ impl DribblingParams {
         check_range("dribbling.gamma_th", self.gamma_th, 0.0, 180.0)?;
         check_range("dribbling.phi_th", self.phi_th, 0.0, 180.0)?;
         check_range("dribbling.vx_fraction", self.vx_fraction, 0.0, 2.0)?;
+        check_range(
+            "dribbling.failure_discount",
+            self.failure_discount,
+            0.0,
+            0.9999,
+        )?;
         let (ball, target) = (Point2::from(self.ball_start), Point2::from(self.target));
         if !field.contains(&ball) || !field.contains(&target) || target.x <= ball.x {
             return Err(ConfigError::Geometry(
@@ -152,6 +164,9 @@ impl Dribbling {
         } else {
             None
         };
+        if matches!(s.end, Some(EndCause::BallOut | EndCause::RobotOut)) {
+            s.rewards = [-1.0 / (1.0 - p.failure_discount); 3];
+        }
         s
     }
 }
