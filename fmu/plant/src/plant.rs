@@ -269,28 +269,12 @@ impl Plant {
         let c = &self.config;
         let rng = &mut self.rng;
         match (&mut self.state, &c.task) {
-            (TaskState::Kicking(t), TaskConfig::Kicking(p)) => t.step(
-                a,
-                p,
-                Models {
-                    soccer: &p.soccer,
-                    walk: &c.walk,
-                    realism: &c.realism,
-                },
-                &c.field,
-                rng,
-            ),
-            (TaskState::Dribbling(t), TaskConfig::Dribbling(p)) => t.step(
-                a,
-                p,
-                Models {
-                    soccer: &p.soccer,
-                    walk: &c.walk,
-                    realism: &c.realism,
-                },
-                &c.field,
-                rng,
-            ),
+            (TaskState::Kicking(t), TaskConfig::Kicking(p)) => {
+                t.step(a, p, Models::of(c, &p.soccer), &c.field, rng)
+            }
+            (TaskState::Dribbling(t), TaskConfig::Dribbling(p)) => {
+                t.step(a, p, Models::of(c, &p.soccer), &c.field, rng)
+            }
             (TaskState::MountainCar(t), TaskConfig::MountainCar3d(p)) => t.step(a, p),
             // The state is always built from the config's task (reset, restore).
             _ => TaskStep::new(self.output.obs, [0.0; 3]),
@@ -324,27 +308,13 @@ impl Plant {
         let obs = match &c.task {
             TaskConfig::Kicking(p) => {
                 let t = Kicking::reset(p, &c.field, rng);
-                let obs = t.world.perceive(
-                    Models {
-                        soccer: &p.soccer,
-                        walk: &c.walk,
-                        realism: &c.realism,
-                    },
-                    rng,
-                );
+                let obs = t.world.perceive(Models::of(c, &p.soccer), rng);
                 self.state = TaskState::Kicking(t);
                 obs.to_array()
             }
             TaskConfig::Dribbling(p) => {
                 let t = Dribbling::reset(p, rng);
-                let obs = t.world.perceive(
-                    Models {
-                        soccer: &p.soccer,
-                        walk: &c.walk,
-                        realism: &c.realism,
-                    },
-                    rng,
-                );
+                let obs = t.world.perceive(Models::of(c, &p.soccer), rng);
                 self.state = TaskState::Dribbling(t);
                 obs.to_array()
             }

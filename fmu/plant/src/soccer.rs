@@ -19,6 +19,17 @@ pub(crate) struct Models<'a> {
     pub realism: &'a RealismParams,
 }
 
+impl<'a> Models<'a> {
+    /// The models of a soccer task of `config` whose walk limits and ball are `soccer`.
+    pub fn of(config: &'a crate::PlantConfig, soccer: &'a SoccerParams) -> Models<'a> {
+        Models {
+            soccer,
+            walk: &config.walk,
+            realism: &config.realism,
+        }
+    }
+}
+
 /// What the ball does when the robot reaches it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Contact {
