@@ -80,12 +80,20 @@ fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
+/// The parameter `name` of a model's variable table.
+pub fn find_parameter<'a>(
+    vars: &'a [Variable],
+    model: &str,
+    name: &str,
+) -> Result<&'a Variable, String> {
+    vars.iter()
+        .find(|v| v.name == name && v.causality == fmi2::Causality::Parameter)
+        .ok_or_else(|| format!("{model} has no parameter \"{name}\""))
+}
+
 /// Checks that `name = value` fits a parameter of `vars`.
 fn check_param(vars: &[Variable], model: &str, name: &str, value: &Value) -> Result<(), String> {
-    let var = vars
-        .iter()
-        .find(|v| v.name == name && v.causality == fmi2::Causality::Parameter)
-        .ok_or_else(|| format!("{model} has no parameter \"{name}\""))?;
+    let var = find_parameter(vars, model, name)?;
     let fits = matches!(
         (var.var_type, value),
         (VarType::Real, Value::Real(_) | Value::Int(_))

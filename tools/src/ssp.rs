@@ -30,7 +30,7 @@ use zip::write::SimpleFileOptions;
 use crate::cli::Via;
 use crate::runner::job::{controller_params, plant_params};
 use crate::runner::{Job, Plan};
-use crate::scenario::{Scenario, Value};
+use crate::scenario::{find_parameter, Scenario, Value};
 
 /// The component names inside the SSD (and the prefixes of fmpy's `parameter_set` names).
 pub const CONTROLLER: &str = "controller";
@@ -219,13 +219,7 @@ fn component_xml(x: &mut String, c: &Component) -> anyhow::Result<()> {
         c.name
     );
     for (name, value) in &c.params {
-        let Some(var) = c
-            .vars
-            .iter()
-            .find(|v| &v.name == name && v.causality == Causality::Parameter)
-        else {
-            bail!("{} has no parameter {name}", c.name);
-        };
+        let var = find_parameter(&c.vars, c.name, name).map_err(anyhow::Error::msg)?;
         let _ =
             writeln!(
             x,

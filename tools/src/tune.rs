@@ -19,12 +19,12 @@
 
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
-use fmi2::{Causality, Model, Start, VarType};
+use fmi2::{Model, Start, VarType};
 
 use crate::cli::Via;
 use crate::report::Better;
 use crate::runner::{self, Plan};
-use crate::scenario::Scenario;
+use crate::scenario::{find_parameter, Scenario};
 
 pub use crate::cli::TuneArgs;
 
@@ -189,12 +189,7 @@ pub fn climb(
 /// start value), its bounds from the variable table, and how it steps.
 fn dimension(scenario: &Scenario, scheme: usize, name: &str) -> anyhow::Result<Dimension> {
     let vars = ControllerModel::variables();
-    let Some(var) = vars
-        .iter()
-        .find(|v| v.name == name && v.causality == Causality::Parameter)
-    else {
-        bail!("DrlController has no parameter \"{name}\"");
-    };
+    let var = find_parameter(&vars, "DrlController", name).map_err(anyhow::Error::msg)?;
     if !matches!(var.var_type, VarType::Real | VarType::Integer) {
         bail!(
             "parameter \"{name}\" is a {}; only numbers can be climbed",
