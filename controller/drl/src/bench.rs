@@ -3,14 +3,15 @@
 //! [`Workload`] drives a [`Controller`] with a toy approach-the-ball trajectory: the ball's
 //! polar position in the robot frame moves with the commanded velocity, phi drifts with the
 //! lateral speed, the reward is Eq. 2's shaping term, and an episode ends when the robot
-//! reaches the ball, loses it (|gamma| > 120 deg) or after 300 steps. Its own ChaCha8 stream
+//! reaches the ball or loses it (|gamma| > 120 deg), both terminal, or is truncated after 300
+//! steps. Its own ChaCha8 stream
 //! (from the seed) draws the starts and the noise, so a run is reproducible.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{ConfigError, Scheme};
-use crate::controller::Controller;
+use crate::controller::{Controller, EpisodeEnd};
 use crate::presets::{kicking, Simulator, SourceQuality};
 
 /// A kicking controller fed with synthetic observations.
@@ -20,7 +21,7 @@ pub struct Workload {
     rng: ChaCha8Rng,
     obs: [f64; 4],
     reward: f64,
-    done: bool,
+    end: EpisodeEnd,
     t: u32,
 }
 
@@ -34,7 +35,7 @@ impl Workload {
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed),
             obs: [0.0; 4],
             reward: 0.0,
-            done: false,
+            end: EpisodeEnd::None,
             t: 0,
         };
         w.reset();
@@ -49,7 +50,7 @@ impl Workload {
             1500.0,
         ];
         self.reward = 0.0;
-        self.done = false;
+        self.end = EpisodeEnd::None;
         self.t = 0;
     }
 
@@ -57,9 +58,9 @@ impl Workload {
     /// Returns the commanded vx, so that the work cannot be optimised away.
     pub fn step(&mut self) -> f64 {
         let r = [self.reward; 3];
-        let a = self.controller.step(&self.obs, &r, self.done);
+        let a = self.controller.step(&self.obs, &r, self.end);
         let (vx, vy, vth) = (a[0], a[1], a[2]);
-        if self.done {
+        if self.end.is_end() {
             self.reset();
             return vx;
         }
@@ -77,9 +78,11 @@ impl Workload {
         self.reward = -(rho / 2000.0 + phi.abs() / 90.0 + gamma.abs() / 90.0);
         if rho < 50.0 {
             self.reward = 100.0 * (-phi.abs() / 30.0).exp();
-            self.done = true;
-        } else if gamma.abs() > 120.0 || self.t >= 300 {
-            self.done = true;
+            self.end = EpisodeEnd::Terminal;
+        } else if gamma.abs() > 120.0 {
+            self.end = EpisodeEnd::Terminal;
+        } else if self.t >= 300 {
+            self.end = EpisodeEnd::Truncated;
         }
         vx
     }

@@ -44,7 +44,62 @@ impl Scheme {
     }
 }
 
-/// Exploration and transfer schedule, shared by all agents.
+/// Which random draws of a step the agents share (Algorithm 1 lines 15-19, Algorithm 2
+/// lines 7-14).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DrawSharing {
+    /// One set of draws per step shared by all agents: the transfer draw (and NeASh's
+    /// normals) and the exploration draw (the paper's synchronized version).
+    #[default]
+    Synchronized,
+    /// Every agent draws its own (Algorithm 1 line 18, Algorithm 2 lines 11-13).
+    Independent,
+    /// The authors' code: the transfer draw (CoSh's and NeASh's beta draw, NeASh's normals)
+    /// is shared, each agent's exploration draw (epsilon-greedy or softmax) is its own.
+    Authors,
+}
+
+/// The action-selection rule of the learners when no action is transferred.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExplorationRule {
+    /// A uniformly random action with probability epsilon, else greedy (the paper).
+    #[default]
+    EpsilonGreedy,
+    /// Boltzmann: `P(a) = exp(Q(a) / tau) / sum_b exp(Q(b) / tau)` (the authors' 2D
+    /// dribbling code, tau0 = 70).
+    Softmax,
+}
+
+/// What NeASh does when it does not transfer (Algorithm 2 lines 2.22-2.28).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NeashExploit {
+    /// Its own selection: a normal draw around the greedy action with sigma `s beta`
+    /// (lines 2.23-2.26; the authors' code).
+    #[default]
+    Nearby,
+    /// "The current RL action selection mechanism" (line 2.28): the [`ExplorationRule`]
+    /// with epsilon (or tau) of the schedule.
+    Exploration,
+}
+
+/// What NeASh's per-agent `rho` means: the spread is `s (1 - beta)` around the source and
+/// `s beta` around the greedy action, with `s` as below.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NeashSpread {
+    /// `s = range / rho`: rho divides the agent's action range (the authors' aScale;
+    /// Table 1's rho = 25 and 16 read this way; larger rho, narrower spread).
+    #[default]
+    RangeOverRho,
+    /// `s = rho`: rho is a standard deviation in the action's unit (the paper's text,
+    /// sigma = rho (1 - beta); rho = 0 turns NeASh into CoSh).
+    Rho,
+}
+
+/// Exploration and transfer schedule and rules, shared by all agents.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExplorationParams {
@@ -52,11 +107,22 @@ pub struct ExplorationParams {
     pub epsilon0: f64,
     /// Initial transfer probability beta0 in [0, 1] (paper: 1; dribbling NeASh 0.5).
     pub beta0: f64,
-    /// Decay of both epsilon and beta with the episode index.
+    /// Decay of epsilon, beta and tau with the episode index.
     pub decay: Decay,
-    /// One uniform draw (and for NeASh one pair of normal draws) shared by all agents per
-    /// step (Algorithm 1 line 16, Algorithm 2 lines 8-9); else one per agent.
-    pub synchronized: bool,
+    /// Which draws the agents share (default synchronized).
+    pub draws: DrawSharing,
+    /// Epsilon-greedy (default) or softmax.
+    pub rule: ExplorationRule,
+    /// Initial softmax temperature tau0 > 0, in units of Q (authors' dribbling: 70); used by
+    /// [`ExplorationRule::Softmax`] only, decayed like epsilon.
+    pub tau0: f64,
+    /// Greedy ties go to a uniformly drawn one of the tied actions (default, the authors'
+    /// code), else to the lowest index (with all-equal Q that is [0, -70, -30] in kicking).
+    pub random_ties: bool,
+    /// NeASh without transfer: nearby greedy (default) or the exploration rule.
+    pub neash_exploit: NeashExploit,
+    /// How NeASh's rho sets its spread (default range / rho).
+    pub neash_spread: NeashSpread,
 }
 
 impl Default for ExplorationParams {
@@ -65,7 +131,12 @@ impl Default for ExplorationParams {
             epsilon0: 1.0,
             beta0: 1.0,
             decay: Decay::default(),
-            synchronized: true,
+            draws: DrawSharing::Synchronized,
+            rule: ExplorationRule::EpsilonGreedy,
+            tau0: 70.0,
+            random_ties: true,
+            neash_exploit: NeashExploit::Nearby,
+            neash_spread: NeashSpread::RangeOverRho,
         }
     }
 }
@@ -86,8 +157,9 @@ pub struct AgentConfig {
     /// SARSA(lambda) parameters.
     #[serde(default)]
     pub sarsa: SarsaParams,
-    /// NeASh scale factor (the paper's rho, the authors' aScale): the normal draws have
-    /// sigma up to `range / rho` (kicking HQ: 25). Unused by other schemes.
+    /// NeASh scale factor (the paper's rho): the normal draws have sigma up to `range / rho`
+    /// (the authors' aScale; kicking HQ: 25) or up to `rho` in the action's unit, as
+    /// [`ExplorationParams::neash_spread`] says. Unused by other schemes.
     #[serde(default = "default_rho")]
     pub rho: f64,
 }
@@ -232,8 +304,15 @@ impl ControllerConfig {
             if !a.actions.is_valid() {
                 return Err(fail(format!("invalid action set {:?}", a.actions)));
             }
-            if !(a.rho.is_finite() && a.rho > 0.0) {
-                return Err(fail(format!("rho must be > 0, got {}", a.rho)));
+            let rho_ok = match self.exploration.neash_spread {
+                NeashSpread::RangeOverRho => a.rho > 0.0,
+                NeashSpread::Rho => a.rho >= 0.0,
+            };
+            if !(a.rho.is_finite() && rho_ok) {
+                return Err(fail(format!(
+                    "rho must be > 0 (>= 0 with neash_spread = rho), got {}",
+                    a.rho
+                )));
             }
             if self.scheme != Scheme::Crl {
                 check_learner(
@@ -258,6 +337,12 @@ impl ControllerConfig {
             return Err(ConfigError::Exploration(format!(
                 "invalid decay {:?}",
                 e.decay
+            )));
+        }
+        if e.rule == ExplorationRule::Softmax && !(e.tau0.is_finite() && e.tau0 > 0.0) {
+            return Err(ConfigError::Exploration(format!(
+                "softmax needs tau0 > 0, got {}",
+                e.tau0
             )));
         }
         if self.scheme.needs_source() {

@@ -1,13 +1,21 @@
 //! The [`Controller`] facade: the step protocol of the contract, learning on/off, schedules,
 //! policy files and full-state snapshots.
 //!
-//! `step(obs, rewards, done)`:
-//! - if an `(s, a)` is pending and learning is on: SARSA(lambda) update with `rewards`
-//!   (terminal, no bootstrap, when `done`);
-//! - if `done`: episode += 1, epsilon and beta move to the new episode, traces and the
-//!   pending pair are cleared, and the zero action is returned;
-//! - else: an action is selected for `obs` (the update above uses its `Q(s', a')`), and
-//!   `(obs, a)` becomes pending.
+//! `step(obs, rewards, end)`, with `obs` the state `s'` reached and `rewards` the rewards of
+//! the transition into it, and `end` an [`EpisodeEnd`]:
+//! - [`EpisodeEnd::None`]: an action `a'` is selected for `obs`; if an `(s, a)` is pending
+//!   and learning is on, the SARSA(lambda) update with `r + gamma Q(s', a')`; `(obs, a')`
+//!   becomes pending and `a'` is returned;
+//! - [`EpisodeEnd::Terminal`] (a true terminal state): the update without bootstrap,
+//!   `delta = r - Q(s, a)`;
+//! - [`EpisodeEnd::Truncated`] (a time limit, or any end that is not a terminal state of
+//!   the task): `a'` is selected at `obs` by the current behaviour (exploration, transfer,
+//!   its draws) as SARSA does, and the update bootstraps on `gamma Q(s', a')`; `a'` is not
+//!   taken;
+//! - after either end: episode += 1, epsilon, tau and beta move to the new episode, traces
+//!   and the pending pair are cleared, and the zero action is returned.
+//!
+//! With no pending pair or learning off, a truncation selects nothing (no draws).
 //!
 //! Non-finite inputs: [`Controller::try_step`] checks the lengths and that every observation
 //! and reward is finite before touching any state, and returns a [`StepError`] otherwise,
@@ -27,6 +35,34 @@ use thiserror::Error;
 use crate::config::{ConfigError, ControllerConfig, Scheme};
 use crate::policy_file::{self, PolicyError, PolicyFile, RunState};
 use crate::system::{StepCtx, System};
+
+/// Whether a step ends the episode, and how (see the module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum EpisodeEnd {
+    /// The episode goes on.
+    #[default]
+    None,
+    /// A terminal state: the last update does not bootstrap.
+    Terminal,
+    /// A truncation (time limit, ...): the last update bootstraps on `gamma Q(s', a')`.
+    Truncated,
+}
+
+impl EpisodeEnd {
+    /// From a plant's `done` and `truncated` flags (`truncated` counts only when `done`).
+    pub fn from_flags(done: bool, truncated: bool) -> EpisodeEnd {
+        match (done, truncated) {
+            (false, _) => EpisodeEnd::None,
+            (true, false) => EpisodeEnd::Terminal,
+            (true, true) => EpisodeEnd::Truncated,
+        }
+    }
+
+    /// True for either end.
+    pub fn is_end(self) -> bool {
+        self != EpisodeEnd::None
+    }
+}
 
 /// A step whose inputs were rejected.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -74,6 +110,7 @@ pub struct Controller {
     rng: ChaCha8Rng,
     episode: u64,
     epsilon: f64,
+    tau: f64,
     beta: f64,
     learning: bool,
     pending: bool,
@@ -94,6 +131,7 @@ impl Controller {
             rng: ChaCha8Rng::seed_from_u64(seed),
             episode: 0,
             epsilon: 0.0,
+            tau: 0.0,
             beta: 0.0,
             learning: config.scheme != Scheme::SourceOnly,
             pending: false,
@@ -121,6 +159,7 @@ impl Controller {
         let e = self.config.exploration;
         self.episode = episode;
         self.epsilon = e.decay.value(e.epsilon0, episode);
+        self.tau = e.decay.value(e.tau0, episode);
         self.beta = e.decay.value(e.beta0, episode);
     }
 
@@ -130,14 +169,14 @@ impl Controller {
     }
 
     /// One control step (see the module doc); rejected inputs give the zero action.
-    pub fn step(&mut self, obs: &[f64], rewards: &[f64], done: bool) -> &[f64] {
+    pub fn step(&mut self, obs: &[f64], rewards: &[f64], end: EpisodeEnd) -> &[f64] {
         if let Err(_e) = self.check(obs, rewards) {
             self.rejected += 1;
             self.pending = false;
             self.sys.clear_traces();
             return &self.zero;
         }
-        self.step_checked(obs, rewards, done)
+        self.step_checked(obs, rewards, end)
     }
 
     /// One control step, or the reason its inputs were rejected (nothing changed then).
@@ -145,10 +184,10 @@ impl Controller {
         &mut self,
         obs: &[f64],
         rewards: &[f64],
-        done: bool,
+        end: EpisodeEnd,
     ) -> Result<&[f64], StepError> {
         self.check(obs, rewards)?;
-        Ok(self.step_checked(obs, rewards, done))
+        Ok(self.step_checked(obs, rewards, end))
     }
 
     fn check(&self, obs: &[f64], rewards: &[f64]) -> Result<(), StepError> {
@@ -174,18 +213,33 @@ impl Controller {
         Ok(())
     }
 
-    fn step_checked(&mut self, obs: &[f64], rewards: &[f64], done: bool) -> &[f64] {
+    fn step_checked(&mut self, obs: &[f64], rewards: &[f64], end: EpisodeEnd) -> &[f64] {
         let learn = self.pending && self.learning;
-        if done {
-            if learn {
-                self.sys.learn(rewards, true);
-                self.updates += 1;
+        match end {
+            EpisodeEnd::Terminal if learn => self.learn(rewards, true),
+            EpisodeEnd::Truncated if learn => {
+                self.select(obs);
+                self.learn(rewards, false);
             }
-            self.set_episode(self.episode + 1);
-            self.sys.clear_traces();
-            self.pending = false;
-            return &self.zero;
+            EpisodeEnd::None => {
+                self.select(obs);
+                if learn {
+                    self.learn(rewards, false);
+                }
+                self.sys.commit();
+                self.pending = true;
+                return &self.out;
+            }
+            _ => {}
         }
+        self.set_episode(self.episode + 1);
+        self.sys.clear_traces();
+        self.pending = false;
+        &self.zero
+    }
+
+    /// Selects the actions for `obs` into `out` (the source's first, when the scheme has one).
+    fn select(&mut self, obs: &[f64]) {
         if let Some(src) = self
             .config
             .source
@@ -200,19 +254,19 @@ impl Controller {
         let ctx = StepCtx {
             scheme: self.config.scheme,
             epsilon: self.epsilon,
+            tau: self.tau,
             beta: self.beta,
-            synchronized: self.config.exploration.synchronized,
+            exploration: self.config.exploration,
             explore: self.learning || self.config.scheme == Scheme::SourceOnly,
         };
         self.sys
             .select(obs, &self.source, &ctx, &mut self.rng, &mut self.out);
-        if learn {
-            self.sys.learn(rewards, false);
-            self.updates += 1;
-        }
-        self.sys.commit();
-        self.pending = true;
-        &self.out
+    }
+
+    /// The update of the pending pair (terminal: no bootstrap).
+    fn learn(&mut self, rewards: &[f64], terminal: bool) {
+        self.sys.learn(rewards, terminal);
+        self.updates += 1;
     }
 
     /// Switches learning (updates, exploration and transfer) on or off.
@@ -233,6 +287,11 @@ impl Controller {
     /// Current exploration probability.
     pub fn epsilon(&self) -> f64 {
         self.epsilon
+    }
+
+    /// Current softmax temperature (used by [`crate::ExplorationRule::Softmax`] only).
+    pub fn tau(&self) -> f64 {
+        self.tau
     }
 
     /// Current transfer probability.

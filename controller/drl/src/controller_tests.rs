@@ -1,11 +1,19 @@
 use super::*;
-use crate::config::ExplorationParams;
+use crate::config::{DrawSharing, ExplorationParams};
 use crate::features::{FeatureConfig, Support};
 use crate::presets::{dribbling, kicking, mountain_car, FeatureKind, Simulator, SourceQuality};
 use crate::schedule::Decay;
 use rand::Rng;
 
 type Input = ([f64; 4], [f64; 3], bool);
+
+const N: EpisodeEnd = EpisodeEnd::None;
+const T: EpisodeEnd = EpisodeEnd::Terminal;
+
+/// A `done` flag of the inputs as a terminal end.
+fn end(done: bool) -> EpisodeEnd {
+    EpisodeEnd::from_flags(done, false)
+}
 
 /// A fixed input sequence (independent of the actions): episodes of 20 to 60 steps.
 fn inputs(seed: u64, n: usize) -> Vec<Input> {
@@ -31,7 +39,7 @@ fn inputs(seed: u64, n: usize) -> Vec<Input> {
 
 fn run(c: &mut Controller, xs: &[Input]) -> Vec<f64> {
     xs.iter()
-        .flat_map(|(o, r, d)| c.step(o, r, *d).to_vec())
+        .flat_map(|(o, r, d)| c.step(o, r, end(*d)).to_vec())
         .collect()
 }
 
@@ -142,11 +150,18 @@ fn policy_round_trip_and_rejections() {
     ));
     assert!(matches!(c.restore(&bytes), Err(PolicyError::Magic { .. })));
     let mut newer = bytes.clone();
-    newer[8] = 2;
+    newer[8] = 3;
     assert!(matches!(
         c.load_policy(&newer),
-        Err(PolicyError::Version { found: 2 })
+        Err(PolicyError::Version { found: 3 })
     ));
+    // A version 1 file (before draw sharing, softmax, NeASh and raw-trace settings): a
+    // clear refusal, not a misread.
+    let mut old = bytes.clone();
+    old[8] = 1;
+    let e = c.load_policy(&old).unwrap_err();
+    assert!(matches!(e, PolicyError::Version { found: 1 }), "{e}");
+    assert!(e.to_string().contains("older naodrl"), "{e}");
     // Wrong shape: a dribbling policy into a kicking controller.
     let d = Controller::new(dribbling(Scheme::Ind, FeatureKind::Rbf), 1).unwrap();
     assert!(matches!(
@@ -166,20 +181,20 @@ fn nan_inputs_do_not_corrupt_weights() {
     let snap = c.snapshot();
     let nan_obs = [f64::NAN, 0.0, 0.0, 0.0];
     assert!(matches!(
-        c.try_step(&nan_obs, &[0.0; 3], false),
+        c.try_step(&nan_obs, &[0.0; 3], N),
         Err(StepError::NonFiniteObs { index: 0, .. })
     ));
     assert!(matches!(
-        c.try_step(&xs[0].0, &[0.0, f64::INFINITY, 0.0], false),
+        c.try_step(&xs[0].0, &[0.0, f64::INFINITY, 0.0], N),
         Err(StepError::NonFiniteReward { index: 1, .. })
     ));
     assert!(matches!(
-        c.try_step(&[0.0; 3], &[0.0; 3], false),
+        c.try_step(&[0.0; 3], &[0.0; 3], N),
         Err(StepError::ObsLength { .. })
     ));
     assert_eq!(c.snapshot(), snap, "try_step rejections change nothing");
-    assert_eq!(c.step(&xs[1].0, &[f64::NAN; 3], false), &[0.0; 3]);
-    assert_eq!(c.step(&xs[1].0, &[0.0; 3], true), &[0.0; 3]);
+    assert_eq!(c.step(&xs[1].0, &[f64::NAN; 3], N), &[0.0; 3]);
+    assert_eq!(c.step(&xs[1].0, &[0.0; 3], T), &[0.0; 3]);
     assert_eq!(c.rejected_steps(), 1);
     let after: Vec<Vec<f64>> = c.weights().iter().map(|w| w.to_vec()).collect();
     assert_eq!(before, after, "no update bridged the rejected step");
@@ -192,26 +207,28 @@ fn protocol_first_step_done_and_schedule() {
     let mut c = Controller::new(hq(Scheme::Ind), 3).unwrap();
     let o = [500.0, 10.0, 20.0, 1500.0];
     let w0: Vec<f64> = c.weights()[0].to_vec();
-    c.step(&o, &[5.0; 3], false);
+    c.step(&o, &[5.0; 3], N);
     assert_eq!(c.weights()[0], &w0[..], "the first step only selects");
-    c.step(&o, &[5.0; 3], false);
+    c.step(&o, &[5.0; 3], N);
     assert_ne!(c.weights()[0], &w0[..]);
-    assert_eq!(c.step(&o, &[1.0; 3], true), &[0.0; 3]);
+    assert_eq!(c.step(&o, &[1.0; 3], T), &[0.0; 3]);
     assert_eq!(c.episode(), 1);
     assert_eq!(c.epsilon(), (-30.0f64 / 2000.0).exp());
     for _ in 0..999 {
-        c.step(&o, &[0.0; 3], true);
+        c.step(&o, &[0.0; 3], T);
     }
     assert!((c.epsilon() - (-15.0f64).exp()).abs() < 1e-15);
     let mut n = Controller::new(hq(Scheme::NeASh), 3).unwrap();
     for _ in 0..200 {
-        n.step(&o, &[0.0; 3], true);
+        n.step(&o, &[0.0; 3], T);
     }
     assert!((n.beta() - (-29.0f64 * 0.1).exp()).abs() < 1e-15);
 }
 
 /// Synchronized CoSh: one draw for all agents, so the three agents take the source's
-/// action together or not at all; independent draws mix them.
+/// action together or not at all; independent draws mix them; the authors' sharing shares
+/// the transfer draw like synchronized. (Ties off: greedy is (0, -70, -30), never a source
+/// action.)
 #[test]
 fn synchronized_transfer_is_shared() {
     let mut cfg = hq(Scheme::CoSh);
@@ -219,25 +236,31 @@ fn synchronized_transfer_is_shared() {
         epsilon0: 0.0,
         beta0: 0.5,
         decay: Decay::Constant,
-        synchronized: true,
+        random_ties: false,
+        ..ExplorationParams::default()
     };
     for a in &mut cfg.agents {
         a.sarsa.initial_q = 0.0;
     }
     let o = [500.0, 10.0, 20.0, 1500.0];
     let src = [120.0, 0.0, 11.25]; // nearest actions to (120, -2, 10); greedy gives (0, -70, -30)
-    for sync in [true, false] {
-        cfg.exploration.synchronized = sync;
+    for draws in [
+        DrawSharing::Synchronized,
+        DrawSharing::Independent,
+        DrawSharing::Authors,
+    ] {
+        let shared = draws != DrawSharing::Independent;
+        cfg.exploration.draws = draws;
         let mut c = Controller::new(cfg.clone(), 8).unwrap();
         let (mut mixed, mut all) = (0, 0);
         for _ in 0..2000 {
-            let a = c.step(&o, &[0.0; 3], false).to_vec();
+            let a = c.step(&o, &[0.0; 3], N).to_vec();
             let k = (0..3).filter(|&m| a[m] == src[m]).count();
-            assert!(k == 0 || k == 3 || !sync, "{a:?}");
+            assert!(k == 0 || k == 3 || !shared, "{a:?}");
             mixed += (k == 1 || k == 2) as usize;
             all += (k == 3) as usize;
         }
-        if sync {
+        if shared {
             assert!((all as f64 - 1000.0).abs() < 4.0 * 500f64.sqrt(), "{all}");
         } else {
             // P(all three) = 1/8, P(mixed) = 3/4.
@@ -253,34 +276,125 @@ fn synchronized_transfer_is_shared() {
     }
 }
 
+/// The authors' sharing draws each agent's exploration draw on its own: DRL-Ind has no
+/// transfer draw, so it runs exactly as with independent draws, and unlike synchronized.
+#[test]
+fn authors_draws_explore_per_agent() {
+    let xs = inputs(9, 1500);
+    let with = |draws: DrawSharing| {
+        let mut cfg = hq(Scheme::Ind);
+        cfg.exploration.draws = draws;
+        let mut c = Controller::new(cfg, 5).unwrap();
+        run(&mut c, &xs)
+    };
+    let authors = with(DrawSharing::Authors);
+    assert_eq!(authors, with(DrawSharing::Independent));
+    assert_ne!(authors, with(DrawSharing::Synchronized));
+}
+
+/// One agent, tabular cells {x < 1, x >= 1}, two actions, Q0 = 1, alpha 0.5, gamma 0.9,
+/// lambda 0.8, greedy with ties to the lowest index. By hand:
+/// - episode 0: s = cell 0, a = 0 (tie); terminal into cell 1 with r = 2:
+///   delta = 2 - 1 = 1, e(c0, a0) = 1, w(c0, a0) = 1 + 0.5 = 1.5.
+/// - episode 1: s = cell 0, a = 0 (1.5 > 1); truncated into cell 1 with r = 2: a' = 0
+///   (tie at cell 1, Q = 1), delta = 2 + 0.9 * 1 - 1.5 = 1.4, w(c0, a0) = 1.5 + 0.7 = 2.2.
+/// The same steps marked terminal would give delta = 0.5, w = 1.75.
+#[test]
+fn terminal_and_truncated_updates_by_hand() {
+    use crate::actions::ActionSet;
+    use crate::features::{Axis, TabularConfig};
+    use crate::sarsa::SarsaParams;
+    let agent = crate::config::AgentConfig {
+        name: "x".into(),
+        state: vec![0],
+        features: FeatureConfig::Tabular(TabularConfig {
+            axes: vec![Axis::new(0.0, 2.0, 2)],
+        }),
+        actions: ActionSet::new(0.0, 1.0, 2),
+        sarsa: SarsaParams {
+            alpha: 0.5,
+            gamma: 0.9,
+            lambda: 0.8,
+            trace_min: 1e-9,
+            initial_q: 1.0,
+            ..SarsaParams::default()
+        },
+        rho: 25.0,
+    };
+    let cfg = ControllerConfig {
+        scheme: Scheme::Ind,
+        obs_len: 1,
+        agents: vec![agent],
+        exploration: ExplorationParams {
+            epsilon0: 0.0,
+            decay: Decay::Constant,
+            random_ties: false,
+            ..ExplorationParams::default()
+        },
+        source: None,
+        crl: None,
+    };
+    let episode = |last: EpisodeEnd| {
+        let mut c = Controller::new(cfg.clone(), 1).unwrap();
+        assert_eq!(c.step(&[0.5], &[0.0], N), &[0.0]);
+        assert_eq!(c.step(&[1.5], &[2.0], T), &[0.0]);
+        assert_eq!(c.weights()[0], &[1.5, 1.0, 1.0, 1.0]);
+        assert_eq!(c.step(&[0.5], &[0.0], N), &[0.0]);
+        assert_eq!(c.step(&[1.5], &[2.0], last), &[0.0]);
+        assert_eq!((c.episode(), c.updates()), (2, 2));
+        assert!(c.sys.units[0].learner.traces().is_empty());
+        c.weights()[0].to_vec()
+    };
+    let w = episode(EpisodeEnd::Truncated);
+    assert!((w[0] - 2.2).abs() < 1e-15 && w[1..] == [1.0; 3], "{w:?}");
+    assert_eq!(episode(T), [1.75, 1.0, 1.0, 1.0]);
+    // CRL follows the same protocol: a truncation bootstraps, a terminal state does not.
+    let xs = inputs(10, 400);
+    let ends = |trunc: bool| {
+        let mut c = Controller::new(mountain_car(Scheme::Crl), 3).unwrap();
+        for (o, r, d) in &xs {
+            c.step(o, &r[..2], EpisodeEnd::from_flags(*d, trunc));
+        }
+        (c.episode(), c.weights()[0].to_vec())
+    };
+    let (a, b) = (ends(false), ends(true));
+    assert_eq!(a.0, b.0);
+    assert_ne!(a.1, b.1);
+}
+
 /// With epsilon = 1 the actions depend only on the random stream, so sparse and dense
 /// features see the same transitions: after 2000 learning steps the weights agree to within
 /// 1e-3 of their largest magnitude (stated tolerance).
 #[test]
 fn sparse_learning_stays_close_to_dense() {
     let xs = inputs(5, 2000);
-    let mut cfg = hq(Scheme::Ind);
-    cfg.exploration.decay = Decay::Constant;
-    let mut dense = cfg.clone();
-    for a in &mut dense.agents {
-        if let FeatureConfig::Rbf(r) = &mut a.features {
-            r.support = Support::Dense;
+    for raw in [false, true] {
+        let mut cfg = hq(Scheme::Ind);
+        cfg.exploration.decay = Decay::Constant;
+        for a in &mut cfg.agents {
+            a.sarsa.raw_trace_activations = raw;
         }
-    }
-    let mut s = Controller::new(cfg, 11).unwrap();
-    let mut d = Controller::new(dense, 11).unwrap();
-    assert_eq!(run(&mut s, &xs), run(&mut d, &xs));
-    for (ws, wd) in s.weights().iter().zip(d.weights()) {
-        let scale = wd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let err = ws
-            .iter()
-            .zip(wd)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        eprintln!("sparse vs dense learning: max weight error {err:e}, scale {scale}");
-        assert!(
-            scale > 0.1 && err < 1e-3 * scale,
-            "err {err}, scale {scale}"
-        );
+        let mut dense = cfg.clone();
+        for a in &mut dense.agents {
+            if let FeatureConfig::Rbf(r) = &mut a.features {
+                r.support = Support::Dense;
+            }
+        }
+        let mut s = Controller::new(cfg, 11).unwrap();
+        let mut d = Controller::new(dense, 11).unwrap();
+        assert_eq!(run(&mut s, &xs), run(&mut d, &xs));
+        for (ws, wd) in s.weights().iter().zip(d.weights()) {
+            let scale = wd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = ws
+                .iter()
+                .zip(wd)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            eprintln!("sparse vs dense learning (raw traces {raw}): max weight error {err:e}, scale {scale}");
+            assert!(
+                scale > 0.1 && err < 1e-3 * scale,
+                "err {err}, scale {scale}"
+            );
+        }
     }
 }
 
@@ -314,7 +428,7 @@ fn crl_and_source_only_act_in_range() {
     let mut c = Controller::new(hq(Scheme::Crl), 2).unwrap();
     let sets = crate::presets::kicking_actions();
     for (o, r, d) in &xs {
-        let a = c.step(o, r, *d);
+        let a = c.step(o, r, end(*d));
         for (v, s) in a.iter().zip(&sets) {
             assert_eq!(*v, s.value(s.nearest(*v)));
         }
@@ -322,11 +436,11 @@ fn crl_and_source_only_act_in_range() {
     let mut s = Controller::new(hq(Scheme::SourceOnly), 2).unwrap();
     assert!(!s.learning());
     assert_eq!(
-        s.step(&[50.0, 10.0, 20.0, 0.0], &[0.0; 3], false),
+        s.step(&[50.0, 10.0, 20.0, 0.0], &[0.0; 3], N),
         &[120.0, -20.0, -18.75]
     );
     assert_eq!(
-        s.step(&[500.0, 10.0, 200.0, 0.0], &[0.0; 3], false),
+        s.step(&[500.0, 10.0, 200.0, 0.0], &[0.0; 3], N),
         &[120.0, -20.0, 11.25]
     );
 }
@@ -347,11 +461,11 @@ fn learns_a_one_dimensional_task() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for _ in 0..3000 {
         let x = rng.gen_range(0.0..120.0);
-        let a = c.step(&[x, 0.0, 0.0, 0.0], &[0.0], false)[0];
-        c.step(&[x, 0.0, 0.0, 0.0], &[-(a - 80.0).abs() / 100.0], true);
+        let a = c.step(&[x, 0.0, 0.0, 0.0], &[0.0], N)[0];
+        c.step(&[x, 0.0, 0.0, 0.0], &[-(a - 80.0).abs() / 100.0], T);
     }
     c.set_learning(false);
     for x0 in [0.0, 40.0, 120.0] {
-        assert_eq!(c.step(&[x0, 0.0, 0.0, 0.0], &[0.0], false), &[80.0]);
+        assert_eq!(c.step(&[x0, 0.0, 0.0, 0.0], &[0.0], N), &[80.0]);
     }
 }

@@ -200,19 +200,33 @@ impl FeatureConfig {
 
 /// The active features of a state: indices and values (structure of arrays), plus scratch.
 ///
-/// Equality compares the features only, not the scratch.
-#[derive(Clone, Debug, Default)]
+/// Equality compares the features and `norm` only, not the scratch.
+#[derive(Clone, Debug)]
 pub struct ActiveSet {
     /// Feature indices (row-major over the axes: the first axis varies slowest).
     pub idx: Vec<u32>,
     /// Feature values, normalised when the map is.
     pub phi: Vec<f64>,
+    /// What the raw activations were divided by (their sum over the kept cores), 1 when the
+    /// map does not normalise: the raw activation of feature `k` is `phi[k] * norm`.
+    pub norm: f64,
     scratch: Scratch,
+}
+
+impl Default for ActiveSet {
+    fn default() -> Self {
+        Self {
+            idx: Vec::new(),
+            phi: Vec::new(),
+            norm: 1.0,
+            scratch: Scratch::default(),
+        }
+    }
 }
 
 impl PartialEq for ActiveSet {
     fn eq(&self, other: &Self) -> bool {
-        self.idx == other.idx && self.phi == other.phi
+        self.idx == other.idx && self.phi == other.phi && self.norm == other.norm
     }
 }
 
@@ -242,12 +256,13 @@ impl ActiveSet {
         self.idx.is_empty()
     }
 
-    /// Replaces the contents with `(idx, phi)` pairs.
-    pub fn set(&mut self, idx: &[u32], phi: &[f64]) {
+    /// Replaces the contents with `(idx, phi)` pairs divided by `norm` (1: not normalised).
+    pub fn set(&mut self, idx: &[u32], phi: &[f64], norm: f64) {
         self.idx.clear();
         self.idx.extend_from_slice(idx);
         self.phi.clear();
         self.phi.extend_from_slice(phi);
+        self.norm = norm;
     }
 }
 
@@ -417,7 +432,12 @@ impl FeatureMap for RbfGrid {
     }
 
     fn active(&self, x: &[f64], out: &mut ActiveSet) {
-        let ActiveSet { idx, phi, scratch } = out;
+        let ActiveSet {
+            idx,
+            phi,
+            norm,
+            scratch,
+        } = out;
         idx.clear();
         phi.clear();
         self.candidates(x, scratch);
@@ -438,9 +458,11 @@ impl FeatureMap for RbfGrid {
             phi.push(p);
             total = p;
         }
+        *norm = 1.0;
         if self.config.normalised {
             let s = 1.0 / total;
             phi.iter_mut().for_each(|p| *p *= s);
+            *norm = total;
         }
     }
 }
@@ -467,10 +489,7 @@ impl FeatureMap for TabularGrid {
             let cell = (u.floor() as usize).min(a.count - 1);
             j = j * a.count as u32 + cell as u32;
         }
-        out.idx.clear();
-        out.phi.clear();
-        out.idx.push(j);
-        out.phi.push(1.0);
+        out.set(&[j], &[1.0], 1.0);
     }
 }
 

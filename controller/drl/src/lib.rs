@@ -6,7 +6,8 @@
 //! # Brief overview
 //!
 //! - [`Controller`]: the facade used by the FMU, the experiment runner and the robot bridge:
-//!   [`Controller::step`] follows the step protocol of the contract, and
+//!   [`Controller::step`] follows the step protocol of the contract (an [`EpisodeEnd`] tells
+//!   a terminal state from a truncation), and
 //!   [`Controller::snapshot`] / [`Controller::restore`] save the full run state.
 //! - [`ControllerConfig`]: scheme ([`Scheme`]), agents ([`AgentConfig`]), exploration
 //!   ([`ExplorationParams`]), source ([`source::LinearSource`], Eq. 5) and the CRL learner
@@ -15,8 +16,10 @@
 //!   [`features::FeatureMap`].
 //! - [`sarsa::Learner`]: one SARSA(lambda) learner, feature-major weights and sparse
 //!   [`trace::Traces`].
-//! - [`transfer`]: epsilon-greedy, CoSh and NeASh selection; [`schedule::Decay`]: the
-//!   epsilon and beta schedules; [`actions`]: action sets and the joint set of CRL.
+//! - [`transfer`]: epsilon-greedy or softmax, random greedy ties, CoSh and NeASh selection
+//!   (the choices are in [`ExplorationParams`]: [`DrawSharing`], [`ExplorationRule`],
+//!   [`NeashExploit`], [`NeashSpread`]); [`schedule::Decay`]: the epsilon, tau and beta
+//!   schedules; [`actions`]: action sets and the joint set of CRL.
 //! - [`policy_file`]: the checked binary format of policies and snapshots.
 //! - [`bench`]: a synthetic kicking workload for `cargo bench` and `naodrl bench`.
 //!
@@ -24,17 +27,22 @@
 //!
 //! ```
 //! use drl::presets::{kicking, Simulator, SourceQuality};
-//! use drl::{Controller, Scheme};
+//! use drl::{Controller, EpisodeEnd, Scheme};
 //!
 //! let config = kicking(Scheme::NeASh, SourceQuality::High, Simulator::TwoD);
 //! let mut c = Controller::new(config, 42).unwrap();
 //! // obs = [rho mm, gamma deg, phi deg, psi mm], one reward per agent.
-//! let a = c.step(&[1000.0, 10.0, -20.0, 1500.0], &[0.0; 3], false).to_vec();
+//! let a = c.step(&[1000.0, 10.0, -20.0, 1500.0], &[0.0; 3], EpisodeEnd::None).to_vec();
 //! assert_eq!(a.len(), 3); // [vx mm/s, vy mm/s, vtheta deg/s]
-//! let _ = c.step(&[980.0, 9.0, -19.0, 1500.0], &[-0.9; 3], false);
+//! let _ = c.step(&[980.0, 9.0, -19.0, 1500.0], &[-0.9; 3], EpisodeEnd::None);
 //! // The terminal step: update without bootstrap, next episode, zero action.
-//! assert_eq!(c.step(&[40.0, 1.0, 2.0, 1400.0], &[50.0; 3], true), &[0.0; 3]);
+//! let end = EpisodeEnd::Terminal;
+//! assert_eq!(c.step(&[40.0, 1.0, 2.0, 1400.0], &[50.0; 3], end), &[0.0; 3]);
 //! assert_eq!(c.episode(), 1);
+//! // A time limit: the update bootstraps on gamma Q(s', a'), then the next episode.
+//! let _ = c.step(&[1000.0, 10.0, -20.0, 1500.0], &[0.0; 3], EpisodeEnd::None);
+//! let _ = c.step(&[990.0, 10.0, -20.0, 1500.0], &[-1.0; 3], EpisodeEnd::Truncated);
+//! assert_eq!(c.episode(), 2);
 //! // A policy survives a round trip through its file format.
 //! let back = Controller::from_policy(&c.policy_bytes(), 7).unwrap();
 //! assert_eq!(back.weights(), c.weights());
@@ -56,8 +64,8 @@ pub mod trace;
 pub mod transfer;
 
 pub use config::{
-    AgentConfig, ConfigError, ControllerConfig, CrlConfig, CrlReward, ExplorationParams, Scheme,
-    MAX_WEIGHTS,
+    AgentConfig, ConfigError, ControllerConfig, CrlConfig, CrlReward, DrawSharing,
+    ExplorationParams, ExplorationRule, NeashExploit, NeashSpread, Scheme, MAX_WEIGHTS,
 };
-pub use controller::{Controller, StepError};
+pub use controller::{Controller, EpisodeEnd, StepError};
 pub use policy_file::PolicyError;

@@ -135,7 +135,7 @@ pub fn kicking(scheme: Scheme, quality: SourceQuality, sim: Simulator) -> Contro
                 dec,
                 max_episodes: 2000,
             },
-            synchronized: true,
+            ..ExplorationParams::default()
         },
         source: Some(match quality {
             SourceQuality::High => LinearSource::kicking_hq(),
@@ -205,7 +205,7 @@ pub fn dribbling(scheme: Scheme, kind: FeatureKind) -> ControllerConfig {
                 dec,
                 max_episodes: 1000,
             },
-            synchronized: true,
+            ..ExplorationParams::default()
         },
         source: Some(LinearSource::dribbling()),
         crl: Some(CrlConfig {
@@ -237,7 +237,7 @@ pub fn mountain_car(scheme: Scheme) -> ControllerConfig {
             epsilon0: 0.06,
             beta0: 0.0,
             decay: Decay::Multiplicative { factor: 0.99 },
-            synchronized: true,
+            ..ExplorationParams::default()
         },
         source: None,
         crl: Some(CrlConfig {
@@ -317,7 +317,7 @@ mod tests {
         c.validate().unwrap();
         assert_eq!(c.agents[0].sarsa.alpha, 0.1);
         assert_eq!(c.agents[0].sarsa.gamma, 0.99);
-        assert!(c.exploration.synchronized);
+        assert_eq!(c.exploration.draws, crate::DrawSharing::Synchronized);
         let typo = text.replace("alpha", "alhpa");
         assert!(toml::from_str::<ControllerConfig>(&typo).is_err());
     }

@@ -12,6 +12,12 @@
 //! e <- gamma * lambda * e                     (entries below trace_min dropped)
 //! ```
 //!
+//! `phi_j(s)` in the trace is the feature the Q sum uses (the normalised gradient), or with
+//! [`SarsaParams::raw_trace_activations`] the raw RBF activation `phi_j * norm` before the
+//! normalisation, as the authors' code does: Q stays the normalised sum, and an update moves
+//! it by `alpha delta sum_j phi_j raw_j`, about 1.8 to 2 times the normalised step on the
+//! kicking grid (the raw activations of a state sum to about 1.8-2 there).
+//!
 //! `Q(s, a)` and `Q(s', a')` both use the weights before the update. The step is a pure
 //! function of the weights, traces and inputs; a non-finite `delta` leaves the weights
 //! untouched (the controller rejects non-finite inputs before they get here).
@@ -38,6 +44,10 @@ pub struct SarsaParams {
     /// Initial weight of every feature and action. With normalised features this is the
     /// initial Q exactly (paper: 0 Ind, 3 NeASh, -3/gamma CoSh).
     pub initial_q: f64,
+    /// Traces accumulate the raw (unnormalised) activations while Q is the normalised sum
+    /// (the authors' effective step size); default false: the normalised gradient. Equal
+    /// to the default for unnormalised and tabular features (`norm` = 1).
+    pub raw_trace_activations: bool,
 }
 
 impl Default for SarsaParams {
@@ -49,6 +59,7 @@ impl Default for SarsaParams {
             trace: TraceKind::Accumulating,
             trace_min: 1e-3,
             initial_q: 0.0,
+            raw_trace_activations: false,
         }
     }
 }
@@ -195,7 +206,9 @@ impl Learner {
     pub fn update(&mut self, s: &ActiveSet, a: usize, r: f64, next_q: Option<f64>) -> f64 {
         let p = self.params;
         let delta = r + next_q.map_or(0.0, |q| p.gamma * q) - self.q(s, a);
+        let scale = if p.raw_trace_activations { s.norm } else { 1.0 };
         for (&j, &phi) in s.idx.iter().zip(&s.phi) {
+            let phi = phi * scale;
             if phi >= p.trace_min {
                 self.traces.visit(j, a as u32, phi, p.trace);
             }
@@ -251,7 +264,7 @@ mod tests {
 
     fn one_hot(j: u32) -> ActiveSet {
         let mut s = ActiveSet::default();
-        s.set(&[j], &[1.0]);
+        s.set(&[j], &[1.0], 1.0);
         s
     }
 
@@ -263,6 +276,7 @@ mod tests {
             trace,
             trace_min: 1e-9,
             initial_q: 0.0,
+            raw_trace_activations: false,
         }
     }
 
@@ -314,12 +328,33 @@ mod tests {
         }
     }
 
+    /// Raw trace activations: phi = [0.25, 0.75] normalised from raw [0.5, 1.5] (norm 2),
+    /// alpha 0.5, r = 1 terminal from Q = 0, so delta = 1. Normalised gradient:
+    /// w = 0.5 [0.25, 0.75], Q = 0.5 (0.0625 + 0.5625) = 0.3125. Raw: w = 0.5 [0.5, 1.5],
+    /// Q = 0.625: the step is `norm` times larger.
+    #[test]
+    fn raw_trace_activations_scale_the_step_by_norm() {
+        let mut s = ActiveSet::default();
+        s.set(&[0, 1], &[0.25, 0.75], 2.0);
+        for (raw, w, q) in [(false, [0.125, 0.375], 0.3125), (true, [0.25, 0.75], 0.625)] {
+            let p = SarsaParams {
+                alpha: 0.5,
+                raw_trace_activations: raw,
+                ..SarsaParams::default()
+            };
+            let mut l = Learner::new(p, 2, 1);
+            assert_eq!(l.update(&s, 0, 1.0, None), 1.0);
+            assert_eq!(l.weights(), &w[..], "raw {raw}");
+            assert_eq!(l.q(&s, 0), q);
+        }
+    }
+
     #[test]
     fn q_all_is_sum_of_rows() {
         let mut l = Learner::new(SarsaParams::default(), 3, 2);
         assert!(l.set_weights(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
         let mut s = ActiveSet::default();
-        s.set(&[0, 2], &[0.25, 0.75]);
+        s.set(&[0, 2], &[0.25, 0.75], 1.0);
         let mut q = [0.0; 2];
         l.q_all(&s, &mut q);
         assert_eq!(q, [0.25 + 3.75, 0.5 + 4.5]);
@@ -340,7 +375,7 @@ mod tests {
         let idx = [8u32, 0, 3, 5, 1, 7, 2];
         let phi = [0.5, 1.0, 2.0, 0.25, 1.5, 3.0, 0.75];
         let mut s = ActiveSet::default();
-        s.set(&idx, &phi);
+        s.set(&idx, &phi, 1.0);
         let mut q = [0.0; 5];
         l.q_all(&s, &mut q);
         for (a, &qa) in q.iter().enumerate() {
@@ -356,7 +391,7 @@ mod tests {
         let w: Vec<f64> = (0..nf * na).map(|_| rng.gen_range(-1.0..1.0)).collect();
         assert!(l.set_weights(&w));
         let phi: Vec<f64> = (0..7).map(|_| rng.gen_range(0.0..1.0)).collect();
-        s.set(&idx, &phi);
+        s.set(&idx, &phi, 1.0);
         l.q_all(&s, &mut q);
         for (a, &qa) in q.iter().enumerate() {
             assert_eq!(l.q(&s, a).to_bits(), qa.to_bits(), "action {a}");

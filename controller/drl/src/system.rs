@@ -4,14 +4,15 @@
 //! action index). [`System::select`] picks the new actions and [`System::learn`] applies the
 //! SARSA(lambda) update of the pending pair with `Q(s', a')` of that selection.
 
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::actions::{ActionSet, JointActions};
-use crate::config::{ControllerConfig, CrlReward, Scheme};
+use crate::config::{
+    ControllerConfig, CrlReward, DrawSharing, ExplorationParams, ExplorationRule, Scheme,
+};
 use crate::features::{ActiveSet, FeatureMap, Features};
 use crate::policy_file::UnitState;
-use crate::sarsa::{argmax, Learner};
+use crate::sarsa::Learner;
 use crate::trace::Traces;
 use crate::transfer::{self, Draws, Selection};
 
@@ -57,8 +58,9 @@ impl Unit {
 pub(crate) struct StepCtx {
     pub scheme: Scheme,
     pub epsilon: f64,
+    pub tau: f64,
     pub beta: f64,
-    pub synchronized: bool,
+    pub exploration: ExplorationParams,
     /// False: greedy only (no exploration, no transfer).
     pub explore: bool,
 }
@@ -118,7 +120,7 @@ impl System {
             if let Some(k) = self.units[m].share {
                 let (head, tail) = self.units.split_at_mut(m);
                 let src = &head[k].active;
-                tail[0].active.set(&src.idx, &src.phi);
+                tail[0].active.set(&src.idx, &src.phi, src.norm);
             } else {
                 let u = &mut self.units[m];
                 for (x, &i) in u.x.iter_mut().zip(&u.state) {
@@ -140,63 +142,66 @@ impl System {
         out: &mut [f64],
     ) {
         self.features(obs);
-        let scheme = if ctx.explore { ctx.scheme } else { Scheme::Ind };
-        let epsilon = if ctx.explore { ctx.epsilon } else { 0.0 };
+        let e = &ctx.exploration;
+        let (scheme, rule, epsilon) = if ctx.explore {
+            (ctx.scheme, e.rule, ctx.epsilon)
+        } else {
+            (Scheme::Ind, ExplorationRule::EpsilonGreedy, 0.0)
+        };
+        let exploit = e.neash_exploit;
+        let mut sel = Selection {
+            scheme,
+            rule,
+            epsilon,
+            tau: ctx.tau,
+            beta: ctx.beta,
+            random_ties: e.random_ties,
+            neash_exploit: exploit,
+            neash_spread: e.neash_spread,
+            rho: 0.0,
+            source: 0.0,
+        };
         if let Some(joint) = &self.joint {
             let u = &mut self.units[0];
-            let d = Draws::sample(Scheme::Crl, rng);
-            let n = joint.len();
-            let mut greedy_done = false;
-            let a = if d.u_e < epsilon {
-                rng.gen_range(0..n)
-            } else {
-                u.learner.q_all(&u.active, &mut u.q);
-                greedy_done = true;
-                argmax(&u.q)
-            };
-            u.q_next = if greedy_done {
-                u.q[a]
-            } else {
-                u.learner.q(&u.active, a)
-            };
-            u.action = a;
-            joint.split(a, &mut self.split);
+            let d = Draws::sample(Scheme::Crl, exploit, rng);
+            let (learner, active) = (&u.learner, &u.active);
+            let c = transfer::explore(&sel, d.u_e, joint.len(), rng, &mut u.q, |q| {
+                learner.q_all(active, q)
+            });
+            u.finish(c);
+            joint.split(c.action, &mut self.split);
             for ((o, s), &i) in out.iter_mut().zip(&self.sets).zip(&self.split) {
                 *o = s.value(i);
             }
             return;
         }
-        let shared = (ctx.synchronized && ctx.explore).then(|| Draws::sample(scheme, rng));
+        let mut shared = Draws::default();
+        if ctx.explore {
+            match e.draws {
+                DrawSharing::Synchronized => shared = Draws::sample(scheme, exploit, rng),
+                DrawSharing::Authors => shared.draw_transfer(scheme, exploit, rng),
+                DrawSharing::Independent => {}
+            }
+        } else {
+            shared.u_e = 1.0;
+        }
         for (m, u) in self.units.iter_mut().enumerate() {
-            let d = match shared {
-                Some(d) => d,
-                None if ctx.explore => Draws::sample(scheme, rng),
-                None => Draws {
-                    u_e: 1.0,
-                    ..Draws::default()
-                },
-            };
-            let sel = Selection {
-                scheme,
-                epsilon,
-                beta: ctx.beta,
-                rho: self.rho[m],
-                source: source.get(m).copied().unwrap_or(0.0),
-            };
-            let mut greedy_done = false;
-            let (learner, active, q) = (&u.learner, &u.active, &mut u.q);
-            let a = transfer::select(&sel, &d, &self.sets[m], rng, || {
-                learner.q_all(active, q);
-                greedy_done = true;
-                argmax(q)
+            let mut d = shared;
+            if ctx.explore {
+                match e.draws {
+                    DrawSharing::Synchronized => {}
+                    DrawSharing::Authors => d.draw_explore(scheme, exploit, rng),
+                    DrawSharing::Independent => d = Draws::sample(scheme, exploit, rng),
+                }
+            }
+            sel.rho = self.rho[m];
+            sel.source = source.get(m).copied().unwrap_or(0.0);
+            let (learner, active) = (&u.learner, &u.active);
+            let c = transfer::select(&sel, &d, &self.sets[m], rng, &mut u.q, |q| {
+                learner.q_all(active, q)
             });
-            u.q_next = if greedy_done {
-                u.q[a]
-            } else {
-                u.learner.q(&u.active, a)
-            };
-            u.action = a;
-            out[m] = self.sets[m].value(a);
+            u.finish(c);
+            out[m] = self.sets[m].value(c.action);
         }
     }
 
@@ -234,6 +239,16 @@ impl System {
 }
 
 impl Unit {
+    /// Records a selection: its action and `Q(s', a')` for the next update.
+    fn finish(&mut self, c: transfer::Choice) {
+        self.q_next = if c.evaluated {
+            self.q[c.action]
+        } else {
+            self.learner.q(&self.active, c.action)
+        };
+        self.action = c.action;
+    }
+
     /// Bytes of the step buffers (active sets, Q scratch).
     pub fn buffer_bytes(&self) -> usize {
         let set = |s: &ActiveSet| s.idx.capacity() * 4 + s.phi.capacity() * 8;
@@ -246,6 +261,7 @@ impl Unit {
             prev_action: self.prev_action as u32,
             prev_idx: self.prev.idx.clone(),
             prev_phi: self.prev.phi.clone(),
+            prev_norm: self.prev.norm,
             traces: self
                 .learner
                 .traces()
@@ -263,13 +279,14 @@ impl Unit {
             || s.prev_idx.len() != s.prev_phi.len()
             || s.prev_idx.iter().any(|&j| j as usize >= nf)
             || s.prev_phi.iter().any(|p| !p.is_finite())
+            || !(s.prev_norm.is_finite() && s.prev_norm > 0.0)
         {
             return Err("pending state does not fit the learner".into());
         }
         let t = Traces::from_triples(nf, na, &s.traces).ok_or("traces do not fit the learner")?;
         self.learner.set_traces(t);
         self.prev_action = s.prev_action as usize;
-        self.prev.set(&s.prev_idx, &s.prev_phi);
+        self.prev.set(&s.prev_idx, &s.prev_phi, s.prev_norm);
         Ok(())
     }
 }
