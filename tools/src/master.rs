@@ -3,7 +3,8 @@
 //!
 //! # Gauss-Seidel, controller first
 //!
-//! At communication point `t_k` the master reads the plant's outputs `y_k`, gives them to the
+//! At communication point `t_k` the master reads the plant's outputs `y_k` (the observation,
+//! the rewards, `done`, and `truncated` when the plant has one), gives them to the
 //! controller, steps it, hands its command `u_k` to the plant and steps the plant to `t_k+1`.
 //! The command for `[t_k, t_k+1]` depends on the observation at `t_k`, exactly as in the
 //! authors' simulator. A Jacobi scheme (both slaves stepped on the previous exchange) would
@@ -102,9 +103,11 @@ pub fn initialize(
 #[derive(Debug, Clone)]
 struct Wiring {
     plant_obs: [u32; 7],
-    plant_done: u32,
+    /// `done`, then `truncated` when the plant has one.
+    plant_ends: Vec<u32>,
     ctrl_obs: [u32; 7],
-    ctrl_done: u32,
+    /// `done`, then `truncated` when the plant has one (the same length as `plant_ends`).
+    ctrl_ends: Vec<u32>,
     ctrl_cmd: [u32; 3],
     plant_cmd: [u32; 3],
     ctrl_diag: [u32; 2],
@@ -131,11 +134,21 @@ impl Wiring {
         };
         let arr7 = |v: Vec<u32>| -> [u32; 7] { v.try_into().expect("seven names") };
         let arr3 = |v: Vec<u32>| -> [u32; 3] { v.try_into().expect("three names") };
+        let mut plant_ends = vec![p.vr("done", VarType::Boolean)?];
+        let mut ctrl_ends = vec![c.vr("done", VarType::Boolean)?];
+        // A plant without `truncated` (an older one) ends every episode in a terminal state:
+        // the controller's `truncated` then keeps its start value, false.
+        if p.get("truncated").is_some() {
+            plant_ends.push(p.vr("truncated", VarType::Boolean)?);
+            ctrl_ends.push(c.vr("truncated", VarType::Boolean).context(
+                "the plant reports truncations, the controller cannot take them",
+            )?);
+        }
         Ok(Wiring {
             plant_obs: arr7(reals(p, &SIGNALS)?),
-            plant_done: p.vr("done", VarType::Boolean)?,
+            plant_ends,
             ctrl_obs: arr7(reals(c, &SIGNALS)?),
-            ctrl_done: c.vr("done", VarType::Boolean)?,
+            ctrl_ends,
             ctrl_cmd: arr3(reals(c, &COMMANDS)?),
             plant_cmd: arr3(reals(p, &COMMANDS)?),
             ctrl_diag: [
@@ -186,6 +199,9 @@ pub struct StepSignals {
     pub command: [f64; 3],
     /// The plant's `done`.
     pub done: bool,
+    /// The plant's `truncated` (false when it has none): the episode that `done` ends was
+    /// cut short rather than ended in a terminal state.
+    pub truncated: bool,
 }
 
 /// The closed loop of a controller and a plant.
@@ -237,9 +253,11 @@ impl<C: Slave, P: Slave> Loop<C, P> {
         let w = &self.wiring;
         let t = self.steps as f64 * self.step_size;
         self.plant.get_real(&w.plant_obs, &mut sig.signals)?;
-        let mut done = [false];
-        self.plant.get_boolean(&[w.plant_done], &mut done)?;
-        sig.done = done[0];
+        let mut ends = [false; 2];
+        let ends = &mut ends[..w.plant_ends.len()];
+        self.plant.get_boolean(&w.plant_ends, ends)?;
+        sig.done = ends[0];
+        sig.truncated = ends.get(1).is_some_and(|&t| t && sig.done);
         let end = if sig.done {
             let mut reals = [0.0; 4];
             let mut ints = [0; 2];
@@ -264,7 +282,7 @@ impl<C: Slave, P: Slave> Loop<C, P> {
             None
         };
         self.controller.set_real(&w.ctrl_obs, &sig.signals)?;
-        self.controller.set_boolean(&[w.ctrl_done], &done)?;
+        self.controller.set_boolean(&w.ctrl_ends, ends)?;
         self.controller
             .do_step(t, self.step_size)
             .context("controller doStep")?;

@@ -91,9 +91,22 @@ pub fn find_parameter<'a>(
         .ok_or_else(|| format!("{model} has no parameter \"{name}\""))
 }
 
-/// Checks that `name = value` fits a parameter of `vars`.
+/// Checks that `name = value` fits a parameter of `vars`, within its min and max.
 fn check_param(vars: &[Variable], model: &str, name: &str, value: &Value) -> Result<(), String> {
     let var = find_parameter(vars, model, name)?;
+    let x = match value {
+        Value::Int(x) => Some(*x as f64),
+        Value::Real(x) => Some(*x),
+        _ => None,
+    };
+    if let Some(x) = x {
+        let (lo, hi) = (var.min.unwrap_or(f64::MIN), var.max.unwrap_or(f64::MAX));
+        if !(lo..=hi).contains(&x) {
+            return Err(format!(
+                "{model} parameter \"{name}\" = {x} is outside [{lo}, {hi}]"
+            ));
+        }
+    }
     let fits = matches!(
         (var.var_type, value),
         (VarType::Real, Value::Real(_) | Value::Int(_))
@@ -120,7 +133,7 @@ impl Scenario {
 
     /// Parses and checks scenario text.
     pub fn parse(text: &str) -> anyhow::Result<Scenario> {
-        let s: Scenario = toml::from_str(text)?;
+        let mut s: Scenario = toml::from_str(text)?;
         let at = |span: std::ops::Range<usize>, msg: String| {
             anyhow::anyhow!("line {}: {msg}", line_of(text, span.start))
         };
@@ -146,6 +159,26 @@ impl Scenario {
         }
         let controller_vars = ControllerModel::variables();
         let mut names = std::collections::BTreeSet::new();
+        for scheme in &mut s.schemes {
+            for (name, value) in &mut scheme.params {
+                // A choice parameter (draws, exploration, ...) may be written by name.
+                if let (Some(names), Value::Text(t)) =
+                    (drl_controller::choice_names(name), value.get_ref())
+                {
+                    let code = drl_controller::choice_code(name, t).ok_or_else(|| {
+                        at(
+                            value.span(),
+                            format!(
+                                "scheme {}: {name} = \"{t}\" is not one of {}",
+                                scheme.name,
+                                names.join(", ")
+                            ),
+                        )
+                    })?;
+                    *value.get_mut() = Value::Int(code.into());
+                }
+            }
+        }
         for scheme in &s.schemes {
             if !names.insert(scheme.name.as_str()) {
                 bail!("scheme \"{}\" appears twice", scheme.name);
@@ -256,5 +289,30 @@ params = { neash_rho = 25.0, dec = 29 }
         assert!(e.contains("runz") && e.contains("line 6"), "{e}");
         let bad = GOOD.replace("kind = \"NeASh\"", "kind = \"Fancy\"");
         assert!(Scenario::parse(&bad).is_err());
+        let bad = GOOD.replace("dec = 29", "draws = 3");
+        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
+        assert!(e.contains("line 17") && e.contains("outside [0, 2]"), "{e}");
+        let bad = GOOD.replace("dec = 29", "draws = \"some\"");
+        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
+        assert!(e.contains("line 17") && e.contains("authors"), "{e}");
+    }
+
+    /// The learner's choices as a scenario writes them: by name or by code.
+    #[test]
+    fn choice_parameters_by_name_or_code() {
+        let text = GOOD.replace(
+            "dec = 29",
+            "dec = 29, draws = \"authors\", exploration = 1, neash_exploit = \"exploration\", \
+             neash_spread = \"rho\", tau0 = 70.0, random_ties = false, \
+             raw_trace_activations = true, paper_q0 = false, q0 = 5.0",
+        );
+        let s = Scenario::parse(&text).unwrap();
+        let p = &s.schemes[0].params;
+        let get = |k: &str| p[k].get_ref().clone();
+        assert_eq!(get("draws"), Value::Int(2));
+        assert_eq!(get("exploration"), Value::Int(1));
+        assert_eq!(get("neash_exploit"), Value::Int(1));
+        assert_eq!(get("neash_spread"), Value::Int(1));
+        assert_eq!(get("random_ties"), Value::Bool(false));
     }
 }

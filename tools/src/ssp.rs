@@ -6,8 +6,9 @@
 //! and output of the models' own variable tables, so the SSD cannot drift from the
 //! modelDescription.xml that [`crate::pack`] generates from the same tables. Connections join
 //! each input to the output of the same name on the other component (plant `rho` ...
-//! `done` to the controller, controller `vx`, `vy`, `vtheta` to the plant); an input without a
-//! partner is an error, not a silently open loop. The scheme's parameters are the runner's
+//! `done` and `truncated` to the controller, controller `vx`, `vy`, `vtheta` to the plant); an
+//! input without a partner is an error, not a silently open loop, except the controller's
+//! `truncated` against a plant without one (then every end is terminal, as in the master). The scheme's parameters are the runner's
 //! for run 0 ([`crate::runner::job::controller_params`], [`crate::runner::job::plant_params`]),
 //! inline as ssv ParameterSets in each component's ParameterBindings, typed by the variable
 //! table (a Real written `29` in TOML is still an `ssv:Real`). `policy_out` is left out: it
@@ -31,6 +32,10 @@ use crate::cli::Via;
 use crate::runner::job::{controller_params, plant_params};
 use crate::runner::{Job, Plan};
 use crate::scenario::{find_parameter, Scenario, Value};
+
+/// Inputs that may stay open: the controller's `truncated` keeps its start value (false:
+/// every end is terminal) against a plant that has no `truncated` output.
+const OPTIONAL_INPUTS: [&str; 1] = ["truncated"];
 
 /// The component names inside the SSD (and the prefixes of fmpy's `parameter_set` names).
 pub const CONTROLLER: &str = "controller";
@@ -157,6 +162,9 @@ pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<St
                 .iter()
                 .find(|v| v.causality == Causality::Output && v.name == input.name)
             else {
+                if OPTIONAL_INPUTS.contains(&input.name.as_str()) {
+                    continue;
+                }
                 bail!(
                     "{} input {} has no {} output to connect",
                     to.name,

@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use drl::presets::{kicking, Simulator, SourceQuality};
-use drl::{Controller, Scheme};
+use drl::{Controller, EpisodeEnd, Scheme};
 use nao_plant::{Plant, PlantConfig};
 
 const BIN: &str = env!("CARGO_BIN_EXE_naodrl");
@@ -40,7 +40,9 @@ fn play(c: &mut Controller, plant: &mut Plant, episodes: u64) -> u64 {
     let mut done_episodes = 0;
     while done_episodes < episodes {
         let out = *plant.output();
-        let a = c.step(&out.obs, &out.rewards, out.done).to_vec();
+        let a = c
+            .step(&out.obs, &out.rewards, EpisodeEnd::from_flags(out.done, false))
+            .to_vec();
         if out.done {
             done_episodes += 1;
             goals += u64::from(plant.last_metrics().is_some_and(|m| m.goal));

@@ -1,6 +1,6 @@
 //! `DrlController`: the learning core of [`drl`] behind the FMI 2.0 glue of [`fmi2`].
 //!
-//! Each communication step reads the plant's observation, rewards and `done`, runs one
+//! Each communication step reads the plant's observation, rewards, `done` and `truncated`, runs one
 //! [`drl::Controller::step`] (selection, SARSA(lambda) update, schedules) and outputs the walk
 //! command. The parameters choose the task preset, the scheme and the source, and override the
 //! learning parameters of Table 1; `config` may instead carry a whole drl configuration. FMU
@@ -41,4 +41,4 @@ mod telemetry;
 pub mod vr;
 
 pub use model::ControllerModel;
-pub use params::{parse_scheme, Params, Task};
+pub use params::{choice_code, choice_names, parse_scheme, Params, Task};

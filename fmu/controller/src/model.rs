@@ -3,12 +3,15 @@
 
 use std::path::PathBuf;
 
-use drl::Controller;
+use drl::{Controller, EpisodeEnd};
 use fmi2::{
     DefaultExperiment, Environment, Model, ModelInfo, StepError, Values, Variability, Variable,
 };
 
-use crate::params::{parse_scheme, Params, Task};
+use crate::params::{
+    choice, codes, parse_scheme, Params, Task, DRAWS as DRAW_CODES, EXPLORATION as RULE_CODES,
+    NEASH_EXPLOIT as EXPLOIT_CODES, NEASH_SPREAD as SPREAD_CODES,
+};
 use crate::telemetry::Telemetry;
 use crate::vr::*;
 
@@ -40,6 +43,21 @@ fn real_param(name: &str, vr: fmi2::RealRef, start: f64, description: &str) -> V
         .parameter()
         .start(start)
         .description(description)
+}
+
+/// An Integer parameter with documented codes (0 first), bounded to them.
+fn choice_param<T>(
+    name: &str,
+    vr: fmi2::IntegerRef,
+    table: &[(&str, T)],
+    description: &str,
+) -> Variable {
+    Variable::integer(name, vr.0)
+        .parameter()
+        .start(0)
+        .min(0.0)
+        .max((table.len() - 1) as f64)
+        .description(&format!("{description}: {}", codes(table)))
 }
 
 const GAIN_NAMES: [&str; 9] = [
@@ -81,7 +99,13 @@ fn read_params(v: &Values) -> Result<Params, String> {
         max_episodes: max_episodes as u64,
         paper_q0: v.boolean(PAPER_Q0),
         q0: v.real(Q0),
-        synchronized: v.boolean(SYNCHRONIZED),
+        draws: choice(&DRAW_CODES, "draws", v.integer(DRAWS))?,
+        exploration: choice(&RULE_CODES, "exploration", v.integer(EXPLORATION))?,
+        tau0: v.real(TAU0),
+        random_ties: v.boolean(RANDOM_TIES),
+        neash_exploit: choice(&EXPLOIT_CODES, "neash_exploit", v.integer(NEASH_EXPLOIT))?,
+        neash_spread: choice(&SPREAD_CODES, "neash_spread", v.integer(NEASH_SPREAD))?,
+        raw_trace_activations: v.boolean(RAW_TRACE_ACTIVATIONS),
         gains: [0, 1, 2].map(|i| [0, 1, 2].map(|j| v.real(GAINS[3 * i + j]))),
         offsets: OFFSETS.map(|h| v.real(h)),
         config: v.string(CONFIG).to_owned(),
@@ -174,7 +198,10 @@ impl Model for ControllerModel {
             real_in("reward_theta", REWARD_THETA, "1", "reward of the vtheta agent"),
             Variable::boolean("done", DONE.0)
                 .input()
-                .description("the plant's episode ended: terminal update, then a new episode"),
+                .description("the plant's episode ended: last update, then a new episode"),
+            Variable::boolean("truncated", TRUNCATED.0)
+                .input()
+                .description("read with done: the episode was truncated (the last update bootstraps on discount Q(s', a')); false: a terminal state (no bootstrap)"),
             real_out("vx", VX, "mm/s", "forward speed command (mountain car: fx)"),
             real_out("vy", VY, "mm/s", "sideways speed command (mountain car: fy)"),
             real_out("vtheta", VTHETA, "deg/s", "turn rate command"),
@@ -217,6 +244,8 @@ impl Model for ControllerModel {
             real_param("neash_rho", NEASH_RHO, 25.0, "NeASh scale factor: sigma up to range / rho")
                 .min(0.0),
             real_param("q0", Q0, 0.0, "initial Q when paper_q0 is false"),
+            real_param("tau0", TAU0, 70.0, "initial softmax temperature in units of Q, decayed like epsilon (exploration = softmax)")
+                .min(0.0),
             Variable::integer("max_episodes", MAX_EPISODES.0)
                 .parameter()
                 .start(2000)
@@ -234,10 +263,18 @@ impl Model for ControllerModel {
                 .parameter()
                 .start(true)
                 .description("initial Q of the authors: 0 Ind, 3 NeASh, -3/gamma CoSh"),
-            Variable::boolean("synchronized", SYNCHRONIZED.0)
+            Variable::boolean("random_ties", RANDOM_TIES.0)
                 .parameter()
                 .start(true)
-                .description("one random draw per step shared by all agents"),
+                .description("greedy ties go to a random one of the tied actions (else the lowest index)"),
+            Variable::boolean("raw_trace_activations", RAW_TRACE_ACTIVATIONS.0)
+                .parameter()
+                .start(false)
+                .description("traces accumulate the raw RBF activations while Q is the normalised sum (the authors' step size)"),
+            choice_param("draws", DRAWS, &DRAW_CODES, "random draws shared by the agents: synchronized all, independent none, authors the transfer draws only"),
+            choice_param("exploration", EXPLORATION, &RULE_CODES, "exploration rule"),
+            choice_param("neash_exploit", NEASH_EXPLOIT, &EXPLOIT_CODES, "NeASh without transfer: nearby greedy, or the exploration rule (Algorithm 2 line 2.28)"),
+            choice_param("neash_spread", NEASH_SPREAD, &SPREAD_CODES, "NeASh spread s (1 - beta): s = range / neash_rho (authors), or s = neash_rho in action units (paper text)"),
             Variable::string("policy_in", POLICY_IN.0)
                 .parameter()
                 .description("policy file to start from (empty: fresh weights)"),
@@ -297,9 +334,10 @@ impl Model for ControllerModel {
         let n = self.controller.config().agents.len();
         let rewards = [v.real(REWARD_X), v.real(REWARD_Y), v.real(REWARD_THETA)];
         let done = v.boolean(DONE);
+        let end = EpisodeEnd::from_flags(done, v.boolean(TRUNCATED));
         // Non-finite inputs cannot arrive through the glue (it refuses NaN at fmi2SetReal);
         // the controller still guards itself and counts a rejection in `rejected`.
-        let a = self.controller.step(&obs, &rewards[..n], done);
+        let a = self.controller.step(&obs, &rewards[..n], end);
         let mut action = [0.0; 3];
         action[..a.len()].copy_from_slice(a);
         if let Some(t) = self.telemetry.as_mut() {

@@ -6,7 +6,69 @@ use std::path::PathBuf;
 use drl::presets::{self, FeatureKind, Simulator, SourceQuality};
 use drl::schedule::Decay;
 use drl::source::{Gains, LinearSource};
-use drl::{ControllerConfig, Scheme};
+use drl::{ControllerConfig, DrawSharing, ExplorationRule, NeashExploit, NeashSpread, Scheme};
+
+/// Codes of the Integer parameter `draws` (index = code).
+pub const DRAWS: [(&str, DrawSharing); 3] = [
+    ("synchronized", DrawSharing::Synchronized),
+    ("independent", DrawSharing::Independent),
+    ("authors", DrawSharing::Authors),
+];
+/// Codes of the Integer parameter `exploration`.
+pub const EXPLORATION: [(&str, ExplorationRule); 2] = [
+    ("epsilon-greedy", ExplorationRule::EpsilonGreedy),
+    ("softmax", ExplorationRule::Softmax),
+];
+/// Codes of the Integer parameter `neash_exploit`.
+pub const NEASH_EXPLOIT: [(&str, NeashExploit); 2] = [
+    ("nearby", NeashExploit::Nearby),
+    ("exploration", NeashExploit::Exploration),
+];
+/// Codes of the Integer parameter `neash_spread`.
+pub const NEASH_SPREAD: [(&str, NeashSpread); 2] = [
+    ("range-over-rho", NeashSpread::RangeOverRho),
+    ("rho", NeashSpread::Rho),
+];
+
+/// The names of the codes of an Integer choice parameter (`draws`, `exploration`,
+/// `neash_exploit`, `neash_spread`), code 0 first; `None` for any other parameter.
+pub fn choice_names(param: &str) -> Option<Vec<&'static str>> {
+    fn names<T>(t: &[(&'static str, T)]) -> Vec<&'static str> {
+        t.iter().map(|c| c.0).collect()
+    }
+    match param {
+        "draws" => Some(names(&DRAWS)),
+        "exploration" => Some(names(&EXPLORATION)),
+        "neash_exploit" => Some(names(&NEASH_EXPLOIT)),
+        "neash_spread" => Some(names(&NEASH_SPREAD)),
+        _ => None,
+    }
+}
+
+/// The code of `name` for the choice parameter `param` (a scenario may write the name).
+pub fn choice_code(param: &str, name: &str) -> Option<i32> {
+    let names = choice_names(param)?;
+    names.iter().position(|&n| n == name).map(|i| i as i32)
+}
+
+/// The choice of code `code` in `table`, or an error naming the parameter and the codes.
+pub fn choice<T: Copy>(table: &[(&str, T)], param: &str, code: i32) -> Result<T, String> {
+    usize::try_from(code)
+        .ok()
+        .and_then(|i| table.get(i))
+        .map(|c| c.1)
+        .ok_or_else(|| format!("{param} = {code} is not one of {}", codes(table)))
+}
+
+/// "0 a, 1 b, ...": the codes of a table, for descriptions and errors.
+pub fn codes<T>(table: &[(&str, T)]) -> String {
+    let items: Vec<String> = table
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{i} {}", c.0))
+        .collect();
+    items.join(", ")
+}
 
 /// The task the controller is set up for (which preset of Table 1 and 2 it starts from).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,8 +138,20 @@ pub struct Params {
     pub paper_q0: bool,
     /// Initial Q when `paper_q0` is false.
     pub q0: f64,
-    /// One shared random draw per step for all agents.
-    pub synchronized: bool,
+    /// Which random draws the agents share.
+    pub draws: DrawSharing,
+    /// Epsilon-greedy or softmax.
+    pub exploration: ExplorationRule,
+    /// Initial softmax temperature (units of Q).
+    pub tau0: f64,
+    /// Greedy ties broken at random.
+    pub random_ties: bool,
+    /// NeASh without transfer: nearby greedy or the exploration rule.
+    pub neash_exploit: NeashExploit,
+    /// What NeASh's rho means.
+    pub neash_spread: NeashSpread,
+    /// Traces accumulate the raw RBF activations (the authors' step size).
+    pub raw_trace_activations: bool,
     /// Eq. 5 gains, row-major over [rho, gamma, phi], for `source = "linear"`.
     pub gains: [[f64; 3]; 3],
     /// Eq. 5 offsets for `source = "linear"`.
@@ -131,6 +205,20 @@ impl Params {
                 ))
             }
         };
+        let ex = &mut config.exploration;
+        ex.draws = self.draws;
+        ex.rule = self.exploration;
+        ex.tau0 = self.tau0;
+        ex.random_ties = self.random_ties;
+        ex.neash_exploit = self.neash_exploit;
+        ex.neash_spread = self.neash_spread;
+        let raw = self.raw_trace_activations;
+        for agent in &mut config.agents {
+            agent.sarsa.raw_trace_activations = raw;
+        }
+        if let Some(crl) = &mut config.crl {
+            crl.sarsa.raw_trace_activations = raw;
+        }
         if self.task == Task::MountainCar3d {
             // Fig. 1's learner (alpha 0.2, lambda 0.95, epsilon 0.06 x 0.99 per episode) as
             // the preset has it: the soccer parameters do not carry over.
@@ -158,7 +246,6 @@ impl Params {
         let ex = &mut config.exploration;
         ex.epsilon0 = self.epsilon0;
         ex.beta0 = self.beta0;
-        ex.synchronized = self.synchronized;
         ex.decay = Decay::Exponential {
             dec: self.dec,
             max_episodes: self.max_episodes,

@@ -56,6 +56,8 @@ pub const GAINS: [RealRef; 9] = [
 ];
 /// Parameters: Eq. 5 offsets of vx, vy, vtheta.
 pub const OFFSETS: [RealRef; 3] = [RealRef(29), RealRef(30), RealRef(31)];
+/// Parameter: initial softmax temperature.
+pub const TAU0: RealRef = RealRef(32);
 
 /// Output: completed episodes.
 pub const EPISODE: IntegerRef = IntegerRef(0);
@@ -69,6 +71,14 @@ pub const MAX_EPISODES: IntegerRef = IntegerRef(3);
 pub const SEED: IntegerRef = IntegerRef(4);
 /// Parameter: publish every Nth step's telemetry.
 pub const TELEMETRY_DECIMATION: IntegerRef = IntegerRef(5);
+/// Parameter: which random draws the agents share (codes in `params::DRAWS`).
+pub const DRAWS: IntegerRef = IntegerRef(6);
+/// Parameter: exploration rule (codes in `params::EXPLORATION`).
+pub const EXPLORATION: IntegerRef = IntegerRef(7);
+/// Parameter: NeASh without transfer (codes in `params::NEASH_EXPLOIT`).
+pub const NEASH_EXPLOIT: IntegerRef = IntegerRef(8);
+/// Parameter: what NeASh's rho means (codes in `params::NEASH_SPREAD`).
+pub const NEASH_SPREAD: IntegerRef = IntegerRef(9);
 
 /// Input: the plant's episode ended at this step.
 pub const DONE: BooleanRef = BooleanRef(0);
@@ -76,10 +86,14 @@ pub const DONE: BooleanRef = BooleanRef(0);
 pub const LEARNING: BooleanRef = BooleanRef(1);
 /// Parameter: the paper's per-scheme initial Q.
 pub const PAPER_Q0: BooleanRef = BooleanRef(2);
-/// Parameter: synchronized exploration.
-pub const SYNCHRONIZED: BooleanRef = BooleanRef(3);
+/// Parameter: greedy ties broken at random.
+pub const RANDOM_TIES: BooleanRef = BooleanRef(3);
 /// Parameter: publish telemetry on zenoh.
 pub const TELEMETRY: BooleanRef = BooleanRef(4);
+/// Input: the episode that `done` ends was truncated (bootstrap), not terminal.
+pub const TRUNCATED: BooleanRef = BooleanRef(5);
+/// Parameter: traces accumulate the raw RBF activations.
+pub const RAW_TRACE_ACTIVATIONS: BooleanRef = BooleanRef(6);
 
 /// Parameter: task preset.
 pub const TASK: StringRef = StringRef(0);

@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use anyhow::Context;
 use drl::presets::{kicking, Simulator, SourceQuality};
-use drl::{Controller, ControllerConfig, Scheme};
+use drl::{Controller, ControllerConfig, EpisodeEnd, Scheme};
 use link::bridge::{now_us, CommandPolicy, WalkLimits};
 use link::telemetry::TelemetryPublisher;
 use link::{RobotState, StepTelemetry};
@@ -70,7 +70,7 @@ impl Online {
         if let Some((episode, done)) = self.last {
             if s.episode > episode && !done {
                 self.counters.missed_terminals += 1;
-                self.controller.step(&obs, &[0.0; 3][..n], true);
+                self.controller.step(&obs, &[0.0; 3][..n], EpisodeEnd::Terminal);
             }
         }
         self.last = Some((s.episode, s.done));
@@ -78,7 +78,9 @@ impl Online {
         self.counters.terminals += u64::from(s.done);
         let rewards = &s.reward[..n];
         let episode = self.controller.episode();
-        let action = self.controller.step(&obs, rewards, s.done).to_vec();
+        // The robot's state says `done` only: every end it reports is terminal.
+        let end = EpisodeEnd::from_flags(s.done, false);
+        let action = self.controller.step(&obs, rewards, end).to_vec();
         let mut out = [0.0; 3];
         out[..action.len().min(3)].copy_from_slice(&action[..action.len().min(3)]);
         if let Some(t) = self.telemetry.as_mut() {
