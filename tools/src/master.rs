@@ -140,9 +140,10 @@ impl Wiring {
         // the controller's `truncated` then keeps its start value, false.
         if p.get("truncated").is_some() {
             plant_ends.push(p.vr("truncated", VarType::Boolean)?);
-            ctrl_ends.push(c.vr("truncated", VarType::Boolean).context(
-                "the plant reports truncations, the controller cannot take them",
-            )?);
+            ctrl_ends.push(
+                c.vr("truncated", VarType::Boolean)
+                    .context("the plant reports truncations, the controller cannot take them")?,
+            );
         }
         Ok(Wiring {
             plant_obs: arr7(reals(p, &SIGNALS)?),

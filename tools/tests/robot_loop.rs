@@ -41,7 +41,11 @@ fn play(c: &mut Controller, plant: &mut Plant, episodes: u64) -> u64 {
     while done_episodes < episodes {
         let out = *plant.output();
         let a = c
-            .step(&out.obs, &out.rewards, EpisodeEnd::from_flags(out.done, false))
+            .step(
+                &out.obs,
+                &out.rewards,
+                EpisodeEnd::from_flags(out.done, false),
+            )
             .to_vec();
         if out.done {
             done_episodes += 1;

@@ -298,6 +298,7 @@ fn authors_draws_explore_per_agent() {
 ///   delta = 2 - 1 = 1, e(c0, a0) = 1, w(c0, a0) = 1 + 0.5 = 1.5.
 /// - episode 1: s = cell 0, a = 0 (1.5 > 1); truncated into cell 1 with r = 2: a' = 0
 ///   (tie at cell 1, Q = 1), delta = 2 + 0.9 * 1 - 1.5 = 1.4, w(c0, a0) = 1.5 + 0.7 = 2.2.
+///
 /// The same steps marked terminal would give delta = 0.5, w = 1.75.
 #[test]
 fn terminal_and_truncated_updates_by_hand() {

@@ -111,16 +111,21 @@ pub struct Choice {
 /// Index of the largest value; ties drawn uniformly from `rng` when `random_ties` (one draw,
 /// only when there is a tie), else the lowest index.
 pub fn greedy(q: &[f64], random_ties: bool, rng: &mut ChaCha8Rng) -> usize {
-    let best = argmax(q);
     if !random_ties {
-        return best;
+        return argmax(q);
     }
-    let top = q[best];
-    let ties = q[best + 1..].iter().filter(|&&v| v == top).count() + 1;
+    let (mut best, mut ties) = (0, 1);
+    for (i, &v) in q.iter().enumerate().skip(1) {
+        if v > q[best] {
+            (best, ties) = (i, 1);
+        } else if v == q[best] {
+            ties += 1;
+        }
+    }
     if ties == 1 {
         return best;
     }
-    let k = rng.gen_range(0..ties);
+    let (top, k) = (q[best], rng.gen_range(0..ties));
     q.iter()
         .enumerate()
         .filter(|(_, &v)| v == top)
@@ -274,7 +279,15 @@ mod tests {
                 .filter(|_| {
                     let d = Draws::sample(Scheme::CoSh, EX, &mut rng);
                     let mut q = [0.0; 16];
-                    select(&sel(Scheme::CoSh, beta), &d, &set, &mut rng, &mut q, peak(15)).action
+                    select(
+                        &sel(Scheme::CoSh, beta),
+                        &d,
+                        &set,
+                        &mut rng,
+                        &mut q,
+                        peak(15),
+                    )
+                    .action
                         == src
                 })
                 .count();
@@ -358,7 +371,10 @@ mod tests {
             ..s
         };
         let d = Draws::default();
-        assert_eq!(select(&only, &d, &set, &mut rng, &mut q, peak(0)).action, 15);
+        assert_eq!(
+            select(&only, &d, &set, &mut rng, &mut q, peak(0)).action,
+            15
+        );
     }
 
     /// k tied maxima: each is chosen with probability 1/k (4-sigma binomial bound per
@@ -428,7 +444,13 @@ mod tests {
         };
         let mut qq = [0.0; 4];
         let c = select(&s, &d, &set, &mut rng, &mut qq, |x| x.copy_from_slice(&q));
-        assert_eq!(c, Choice { action: 0, evaluated: true });
+        assert_eq!(
+            c,
+            Choice {
+                action: 0,
+                evaluated: true
+            }
+        );
     }
 
     /// NeASh without transfer: nearby greedy (greedy + xi_e s beta) or the exploration rule

@@ -241,7 +241,7 @@ impl Model for ControllerModel {
             real_param("beta0", BETA0, 1.0, "initial transfer probability (CoSh, NeASh)")
                 .min(0.0)
                 .max(1.0),
-            real_param("neash_rho", NEASH_RHO, 25.0, "NeASh scale factor: sigma up to range / rho")
+            real_param("neash_rho", NEASH_RHO, 25.0, "NeASh scale factor: sigma up to range / rho (neash_spread = 0) or rho (neash_spread = 1)")
                 .min(0.0),
             real_param("q0", Q0, 0.0, "initial Q when paper_q0 is false"),
             real_param("tau0", TAU0, 70.0, "initial softmax temperature in units of Q, decayed like epsilon (exploration = softmax)")

@@ -70,7 +70,8 @@ impl Online {
         if let Some((episode, done)) = self.last {
             if s.episode > episode && !done {
                 self.counters.missed_terminals += 1;
-                self.controller.step(&obs, &[0.0; 3][..n], EpisodeEnd::Terminal);
+                self.controller
+                    .step(&obs, &[0.0; 3][..n], EpisodeEnd::Terminal);
             }
         }
         self.last = Some((s.episode, s.done));
