@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::field::FieldParams;
 use crate::params::{RealismParams, WalkParams};
-use crate::tasks::{DribblingParams, KickingParams, MountainCarParams};
+use crate::tasks::{DribblingParams, KickModel, KickingParams, MountainCarParams};
 
 /// A configuration that [`crate::Plant::new`] refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -133,6 +133,14 @@ impl PlantConfig {
             task,
             ..Self::default()
         }
+    }
+
+    /// Inwalk kicking under `model`: its task parameters, goal width and walk substeps.
+    pub fn kicking(model: KickModel) -> Self {
+        let mut c = Self::with_task(TaskConfig::Kicking(model.params()));
+        c.field.goal_half_width = model.goal_half_width();
+        c.walk.substeps = model.substeps();
+        c
     }
 
     /// Checks every parameter (finite, in range) and the task geometry.

@@ -6,7 +6,7 @@ use fmi2::{
     StringRef, Values, Variability, Variable,
 };
 
-use crate::{DribblingParams, KickingParams, MountainCarParams};
+use crate::{DribblingParams, KickingParams, MountainCarParams, Readings};
 use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 
 /// Value references of the plant's variables.
@@ -48,6 +48,12 @@ pub mod vr {
     pub const PSI0: RealRef = RealRef(24);
     /// Parameter: alpha0 of Eq. 2.
     pub const ALPHA0: RealRef = RealRef(25);
+    /// Parameter: goal half-width (negative: the model's).
+    pub const GOAL_HALF_WIDTH: RealRef = RealRef(26);
+    /// Parameter: start |phi| lower bound (negative: the model's).
+    pub const START_PHI_MIN: RealRef = RealRef(27);
+    /// Parameter: failure penalty (negative: the model's).
+    pub const FAILURE_PENALTY: RealRef = RealRef(28);
 
     /// Output: index of the current episode (moves up the step after `done`).
     pub const EPISODE: IntegerRef = IntegerRef(0);
@@ -68,11 +74,27 @@ pub mod vr {
     pub const BHUMAN_PERCEPTION: BooleanRef = BooleanRef(3);
     /// Parameter: one control period of latency.
     pub const LATENCY: BooleanRef = BooleanRef(4);
+    /// Output: with `done`, the end is a truncation (the learners bootstrap).
+    pub const TRUNCATED: BooleanRef = BooleanRef(5);
 
     /// Parameter: task.
     pub const TASK: StringRef = StringRef(0);
     /// Parameter: a whole plant configuration as TOML.
     pub const CONFIG: StringRef = StringRef(1);
+    /// Parameters: the reading of the task and its behaviour switches (see `Readings`).
+    pub const MODEL: StringRef = StringRef(2);
+    /// Parameter: what the push is measured against.
+    pub const PUSH_REFERENCE: StringRef = StringRef(3);
+    /// Parameter: the speed-noise reading.
+    pub const SPEED_NOISE: StringRef = StringRef(4);
+    /// Parameter: which tests end a kicking episode.
+    pub const ENDS: StringRef = StringRef(5);
+    /// Parameter: which ends bootstrap.
+    pub const END_SIGNAL: StringRef = StringRef(6);
+    /// Parameter: the kicked ball's roll.
+    pub const ROLL_OUT: StringRef = StringRef(7);
+    /// Parameter: the reward.
+    pub const REWARD: StringRef = StringRef(8);
 }
 use vr::*;
 
@@ -104,6 +126,13 @@ fn flag(name: &str, h: BooleanRef, description: &str) -> Variable {
         .description(description)
 }
 
+fn choice(name: &str, h: StringRef, description: &str) -> Variable {
+    Variable::string(name, h.0)
+        .parameter()
+        .start("")
+        .description(description)
+}
+
 /// The configuration the parameters in `v` describe.
 fn read_config(v: &Values) -> Result<PlantConfig, String> {
     let toml_text = v.string(CONFIG);
@@ -126,6 +155,20 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
             ))
         }
     };
+    // The model first: it replaces the task's parameters, which the ones below then set.
+    Readings {
+        model: v.string(MODEL),
+        push_reference: v.string(PUSH_REFERENCE),
+        speed_noise: v.string(SPEED_NOISE),
+        ends: v.string(ENDS),
+        end_signal: v.string(END_SIGNAL),
+        roll_out: v.string(ROLL_OUT),
+        reward: v.string(REWARD),
+        goal_half_width: v.real(GOAL_HALF_WIDTH),
+        start_phi_min: v.real(START_PHI_MIN),
+        failure_penalty: v.real(FAILURE_PENALTY),
+    }
+    .apply(&mut config)?;
     let set = |target: &mut f64, h: RealRef| {
         let x = v.real(h);
         if x >= 0.0 {
@@ -165,6 +208,7 @@ impl PlantModel {
             v.set_real(*h, x);
         }
         v.set_boolean(DONE, o.done);
+        v.set_boolean(TRUNCATED, o.truncated);
         v.set_real(EPISODE_TIME, o.time);
         v.set_integer(EPISODE, self.plant.episode().min(i32::MAX as u64) as i32);
         match self.plant.world() {
@@ -306,6 +350,12 @@ impl Model for PlantModel {
             Variable::boolean("done", DONE.0)
                 .output()
                 .description("the episode ended at this step; the next step starts a new one"),
+            Variable::boolean("truncated", TRUNCATED.0)
+                .output()
+                .description(
+                    "with done: the end is a truncation (time limit, or every end of the \
+                     authors' reading), so learners bootstrap; else a true terminal state",
+                ),
             Variable::boolean("goal", GOAL.0)
                 .output()
                 .description("the last finished kicking episode scored"),
@@ -391,6 +441,72 @@ impl Model for PlantModel {
                 "B-Human's bearing and distance noise",
             ),
             flag("latency", LATENCY, "one control period of command latency"),
+            param(
+                "goal_half_width",
+                GOAL_HALF_WIDTH,
+                -1.0,
+                "mm",
+                "kicking: a goal is the ball crossing the line at |y| below this; negative: \
+                 the model's (eq2 750, authors-2d 1500)",
+            )
+            .min(-1.0),
+            param(
+                "start_phi_min",
+                START_PHI_MIN,
+                -1.0,
+                "deg",
+                "kicking: the start's |phi| lower bound; negative: the model's (eq2 0, \
+                 authors-2d 20)",
+            )
+            .min(-1.0),
+            param(
+                "failure_penalty",
+                FAILURE_PENALTY,
+                -1.0,
+                "1",
+                "subtracted from the reward when a true terminal state loses the ball; \
+                 negative: the model's (eq2 100, eq6 99, authors-2d 0)",
+            )
+            .min(-1.0),
+            choice(
+                "model",
+                MODEL,
+                "the task's reading: kicking eq2 or authors-2d, dribbling eq6 or authors-2d; \
+                 empty: config's (eq2, eq6 by default)",
+            ),
+            choice(
+                "push_reference",
+                PUSH_REFERENCE,
+                "bearing or ball-direction (the authors'); empty: the model's",
+            ),
+            choice(
+                "speed_noise",
+                SPEED_NOISE,
+                "absolute or scaled (the authors' NOISE-scaled clip, fed back); empty: the \
+                 model's",
+            ),
+            choice(
+                "ends",
+                ENDS,
+                "kicking: eq2 or authors (no angle ends, robot out on one side); empty: the \
+                 model's",
+            ),
+            choice(
+                "end_signal",
+                END_SIGNAL,
+                "semantic (only the timeout bootstraps) or bootstrap (every end, the \
+                 authors'); empty: the model's",
+            ),
+            choice(
+                "roll_out",
+                ROLL_OUT,
+                "kicking: instant or real-time (the authors'); empty: the model's",
+            ),
+            choice(
+                "reward",
+                REWARD,
+                "kicking eq2 or authors; dribbling eq6 or graded; empty: the model's",
+            ),
             Variable::string("config", CONFIG.0)
                 .parameter()
                 .description(

@@ -51,6 +51,7 @@ mod metrics;
 mod observe;
 mod params;
 mod plant;
+mod readings;
 mod soccer;
 mod tasks;
 mod walk;
@@ -61,7 +62,11 @@ pub use field::{heading_deg, unit_deg, wrap_deg, BallPath, FieldParams};
 pub use fmu::PlantModel;
 pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics};
 pub use observe::{pose_for, Observation};
-pub use params::{RealismParams, SoccerParams, WalkParams};
+pub use params::{PushReference, RealismParams, SoccerParams, SpeedNoise, WalkParams};
 pub use plant::{Plant, SnapshotError, StepOutput, WorldView};
-pub use tasks::{DribblingParams, KickReward, KickingParams, MountainCarParams};
+pub use readings::Readings;
+pub use tasks::{
+    DribbleReward, DribblingModel, DribblingParams, EndSignal, KickEnds, KickModel, KickReward,
+    KickingParams, MountainCarParams, RollOut,
+};
 pub use walk::Walk;

@@ -168,6 +168,41 @@ pub struct SoccerParams {
     pub perception_noise: f64,
     /// Episode timeout in s. Notes and paper: 200 s.
     pub max_time: f64,
+    /// What the push's cos(delta) measures the robot's velocity against. Kicking `eq2`:
+    /// the current robot->ball bearing; the authors' code: the ball's stored direction of
+    /// motion (notes, "Push speed").
+    pub push_reference: PushReference,
+    /// How the speed noise is clipped and what the next rate limit starts from. `eq2`: an
+    /// absolute clip; the authors' code: a clip scaled by NOISE, fed back (notes, "Speed
+    /// noise").
+    pub speed_noise: SpeedNoise,
+}
+
+/// What the push speed law's cos(delta) compares the robot's world velocity with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PushReference {
+    /// The current robot->ball bearing: a sideways strafe into the ball hardly pushes it.
+    #[default]
+    Bearing,
+    /// The ball's stored direction of motion, which before the first push is the
+    /// robot->ball bearing at the start of the episode (the authors' code): a robot that
+    /// strafes into the ball from the side pushes it at almost full speed.
+    BallDirection,
+}
+
+/// The speed-noise reading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpeedNoise {
+    /// The factor `1 + sigma N` is clipped to `1 +- speed_noise_bound` (absolute, +-15 % on
+    /// vx), and the rate limit starts from the last command.
+    #[default]
+    Absolute,
+    /// The authors' code: the clip is `1 +- noise * speed_noise_bound` (+-0.15 % at
+    /// NOISE = 0.01, almost noiseless); the noisy velocity is clipped to the command limits
+    /// and is what the next period's rate limit starts from.
+    Scaled,
 }
 
 impl Default for SoccerParams {
@@ -185,6 +220,8 @@ impl Default for SoccerParams {
             noise_clip: 2.0,
             perception_noise: 0.0025,
             max_time: 200.0,
+            push_reference: PushReference::Bearing,
+            speed_noise: SpeedNoise::Absolute,
         }
     }
 }

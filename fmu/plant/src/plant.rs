@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{ConfigError, PlantConfig, TaskConfig};
 use crate::metrics::{Accumulator, EndCause, EpisodeMetrics};
 use crate::soccer::{Models, SoccerWorld};
-use crate::tasks::{Dribbling, Kicking, MountainCar, TaskStep};
+use crate::tasks::{Dribbling, Kicking, MountainCar, MountainCarParams, TaskStep};
 
 /// What the plant outputs after a step (contract.md: obs_k, rewards_k, done_k).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -19,8 +19,13 @@ pub struct StepOutput {
     pub obs: [f64; 4],
     /// One reward per agent (`[r_x, r_y, r_theta]`; the mountain car uses the first two).
     pub rewards: [f64; 3],
-    /// The state is terminal; the next step starts a fresh episode and ignores its action.
+    /// The episode ended at this step; the next step starts a fresh episode and ignores its
+    /// action.
     pub done: bool,
+    /// With `done`: the end is a truncation (a time limit, or every end under the authors'
+    /// reading), so the learners' last update bootstraps on Q(s', a'); else a true terminal
+    /// state.
+    pub truncated: bool,
     /// Episode time in s (steps times the control period; 1 per step for the mountain car).
     pub time: f64,
     /// Why the episode ended ([`EndCause::Running`] while it runs).
@@ -115,7 +120,7 @@ impl RngState {
     }
 }
 
-const SNAPSHOT_VERSION: u32 = 1;
+const SNAPSHOT_VERSION: u32 = 2;
 
 #[derive(Serialize, Deserialize)]
 struct Snapshot {
@@ -150,16 +155,12 @@ impl Plant {
             obs: [0.0; 4],
             rewards: [0.0; 3],
             done: false,
+            truncated: false,
             time: 0.0,
             end: EndCause::Running,
             action_fault: false,
         };
-        let state = TaskState::MountainCar(MountainCar {
-            pos: [0.0; 2],
-            vel: [0.0; 2],
-            reached: [false; 2],
-            steps: 0,
-        });
+        let state = TaskState::MountainCar(MountainCar::reset(&MountainCarParams::default()));
         let mut plant = Self {
             config,
             rng,
@@ -255,6 +256,7 @@ impl Plant {
             obs: s.obs,
             rewards: s.rewards,
             done: s.end.is_some(),
+            truncated: s.end.is_some() && s.truncated,
             time,
             end,
             action_fault: fault,
@@ -273,7 +275,12 @@ impl Plant {
                 t.step(a, p, Models::of(c, &p.soccer), &c.field, rng)
             }
             (TaskState::Dribbling(t), TaskConfig::Dribbling(p)) => {
-                t.step(a, p, Models::of(c, &p.soccer), &c.field, rng)
+                let walk = p.walk(&c.walk);
+                let m = Models {
+                    walk: &walk,
+                    ..Models::of(c, &p.soccer)
+                };
+                t.step(a, p, m, &c.field, rng)
             }
             (TaskState::MountainCar(t), TaskConfig::MountainCar3d(p)) => t.step(a, p),
             // The state is always built from the config's task (reset, restore).
@@ -329,6 +336,7 @@ impl Plant {
             obs,
             rewards: [0.0; 3],
             done: false,
+            truncated: false,
             time: 0.0,
             end: EndCause::Running,
             action_fault: false,
@@ -420,3 +428,7 @@ impl Plant {
 #[cfg(test)]
 #[path = "plant_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+#[path = "authors_tests.rs"]
+mod authors_tests;

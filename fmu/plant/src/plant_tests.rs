@@ -95,10 +95,10 @@ fn goal_wide_and_short_pushes() {
 }
 
 #[test]
-fn shaping_reward_option() {
+fn authors_reward_option() {
     let p = KickingParams {
         ball_to_goal: 1000.0,
-        reward: KickReward::Shaping,
+        reward: KickReward::Authors,
         ..KickingParams::default()
     };
     let mut plant = kicking(p);
@@ -123,6 +123,7 @@ fn kicking_end_conditions() {
     place(&mut plant, 1000.0, 0.0, 0.0);
     let o = run_until_done(&mut plant, 2000, |_| [0.0; 3]);
     assert_eq!(o.end, EndCause::Timeout);
+    assert!(o.truncated, "a time limit bootstraps");
     assert_eq!(plant.last_metrics().unwrap().steps, 1000);
     assert!((o.time - 200.0).abs() < 1e-9);
     let r = -(1000.0 / 2000.0);
@@ -133,15 +134,16 @@ fn kicking_end_conditions() {
     let o = run_until_done(&mut plant, 100, |_| [0.0, 0.0, 30.0]);
     assert_eq!(o.end, EndCause::GammaLimit);
     assert!(o.obs[1].abs() > 119.0 && o.obs[1].abs() < 130.0);
-    // Losing the ball costs the step reward for ever: -(rho/2000 + |gamma|/90 + |phi|/90)
-    // / (1 - 0.99), at least 100 times a step's cost, so ending early never pays.
+    // Losing the ball is a true terminal state that costs the failure penalty on top of the
+    // step reward -(rho/2000 + |gamma|/90 + |phi|/90), so ending early never pays.
     let step = -(o.obs[0] / 2000.0 + o.obs[1].abs() / 90.0 + o.obs[2].abs() / 90.0);
     assert!(
-        (o.rewards[0] - 100.0 * step).abs() < 0.02 * 100.0 * step.abs(),
+        (o.rewards[0] - (step - 100.0)).abs() < 0.05,
         "{} vs {}",
         o.rewards[0],
-        100.0 * step
+        step - 100.0
     );
+    assert!(o.done && !o.truncated);
     // Phi limit: standing beyond the ball.
     let mut plant = kicking(KickingParams::default());
     place(&mut plant, 1000.0, 0.0, 170.0);
@@ -184,7 +186,7 @@ fn dribbling_end_conditions_and_indices() {
     let mut plant = dribbling();
     {
         let w = plant.soccer_world_mut().unwrap();
-        w.ball = crate::ball::Ball::at_rest(Point2::new(0.0, 2800.0));
+        w.ball = crate::ball::Ball::at_rest(Point2::new(0.0, 2800.0), Vector2::y());
         w.walk.pose = Isometry2::new(Vector2::new(0.0, 2500.0), 90f64.to_radians());
     }
     assert_eq!(
@@ -197,10 +199,12 @@ fn dribbling_end_conditions_and_indices() {
         Isometry2::new(Vector2::new(-4300.0, 0.0), std::f64::consts::PI);
     let o = run_until_done(&mut plant, 100, |_| [100.0, 0.0, 0.0]);
     assert_eq!(o.end, EndCause::RobotOut);
-    // Losing the ball for good costs every agent the fault state for ever: -1 / (1 - 0.99).
+    // Losing the ball for good is terminal and costs every agent the failure penalty: -1 -
+    // 99, the fault state for ever at discount 0.99.
     for r in o.rewards {
         assert!((r + 100.0).abs() < 1e-9, "{:?}", o.rewards);
     }
+    assert!(!o.truncated);
 }
 
 #[test]
@@ -218,7 +222,10 @@ fn mountain_car_pumping_reaches_the_goal_and_zero_does_not() {
     assert_eq!(o.end, EndCause::BothAtGoal);
     let m = plant.last_metrics().unwrap();
     assert!(m.steps < 400, "{}", m.steps);
-    assert_eq!(m.returns[0], -(m.steps as f64));
+    // Each agent pays -1 per step short of its goal; the last step finds both there.
+    for r in &m.returns[..2] {
+        assert!(*r >= -(m.steps as f64 - 1.0) && *r < 0.0, "{:?}", m.returns);
+    }
     // Only x pumps: x reaches its goal and earns 0 from then on; y stays in the valley.
     let mut plant = Plant::new(cfg, 0).unwrap();
     let o = run_until_done(&mut plant, 6000, |[_, vx, ..]| {
@@ -228,21 +235,37 @@ fn mountain_car_pumping_reaches_the_goal_and_zero_does_not() {
     let m = plant.last_metrics().unwrap();
     assert_eq!(m.steps, 5000);
     assert!(m.returns[0] > -400.0);
-    // The limit truncates the task: y, still short of its goal, is charged -1 / (1 - 0.99)
-    // for the last step, as if it stayed short for ever.
-    assert!(
-        (o.rewards[1] + 100.0).abs() < 1e-9 && o.rewards[0] == 0.0,
-        "{:?}",
-        o.rewards
-    );
-    assert!(
-        (m.returns[1] + 4999.0 + 100.0).abs() < 1e-6,
-        "{}",
-        m.returns[1]
-    );
+    // The limit truncates the task (the learners bootstrap): y, still short of its goal,
+    // gets the plain -1 to the end; x, at its goal, 0.
+    assert!(o.truncated);
+    assert_eq!(&o.rewards[..2], &[0.0, -1.0]);
+    assert_eq!(m.returns[1], -5000.0);
     assert!(
         (o.obs[2] + std::f64::consts::FRAC_PI_6).abs() < 1e-9,
         "zero force stays at the bottom"
+    );
+}
+
+#[test]
+fn mountain_car_reward_follows_the_current_position() {
+    // x starts at its goal and is pushed back out of it; y stays in its valley. x earns 0
+    // while at or past 0.5 and -1 again once it falls short: no flag stays set.
+    let cfg = PlantConfig::with_task(TaskConfig::MountainCar3d(MountainCarParams::default()));
+    let mut plant = Plant::new(cfg, 0).unwrap();
+    if let TaskState::MountainCar(car) = &mut plant.state {
+        car.pos[0] = 0.58;
+        car.vel[0] = -0.02;
+    }
+    let mut seen = Vec::new();
+    for _ in 0..10 {
+        let o = *plant.step(&[-1.0, 0.0]);
+        seen.push((o.obs[0] >= 0.5, o.rewards[0]));
+        assert_eq!(o.rewards[1], -1.0);
+    }
+    assert!(seen.iter().all(|&(at, r)| r == if at { 0.0 } else { -1.0 }));
+    assert!(
+        seen.first().unwrap().0 && !seen.last().unwrap().0,
+        "{seen:?}"
     );
 }
 
@@ -337,7 +360,7 @@ fn same_seed_same_episodes_and_snapshots_continue_bit_for_bit() {
     assert!(matches!(p.restore(b"junk"), Err(SnapshotError::Decode(_))));
     let s = String::from_utf8(p.snapshot())
         .unwrap()
-        .replacen("\"version\":1", "\"version\":7", 1);
+        .replacen("\"version\":2", "\"version\":7", 1);
     assert!(matches!(
         p.restore(s.as_bytes()),
         Err(SnapshotError::Version { found: 7, .. })

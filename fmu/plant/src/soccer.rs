@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ball::{push, Ball, Push};
 use crate::observe::Observation;
-use crate::params::{RealismParams, SoccerParams, WalkParams};
+use crate::params::{RealismParams, SoccerParams, SpeedNoise, WalkParams};
 use crate::walk::Walk;
 
 /// The models a soccer step runs on.
@@ -50,10 +50,13 @@ pub(crate) struct SoccerWorld {
 }
 
 impl SoccerWorld {
+    /// Robot at `pose`, the ball at rest at `ball`; the ball's stored direction is the
+    /// robot->ball bearing (what the authors' code holds before the first push).
     pub fn new(pose: Isometry2<f64>, ball: Point2<f64>, target: Point2<f64>) -> Self {
+        let bearing = ball - Point2::from(pose.translation.vector);
         Self {
             walk: Walk::standing(pose),
-            ball: Ball::at_rest(ball),
+            ball: Ball::at_rest(ball, bearing),
             target,
             time: 0.0,
         }
@@ -78,8 +81,31 @@ impl SoccerWorld {
         )
     }
 
-    /// One control period with `action`. With [`Contact::Kick`] it returns the push, if any;
-    /// the robot is then stopped and the ball is left for the caller to roll.
+    /// Starts a control period: latches `action` (clip and rate limit), draws the speed
+    /// noise and advances the clock; returns the body velocity to execute.
+    pub fn command_period<R: Rng>(
+        &mut self,
+        action: [f64; 3],
+        m: Models<'_>,
+        rng: &mut R,
+    ) -> [f64; 3] {
+        let p = m.soccer;
+        self.walk.set_command(action, p, m.realism);
+        let v = match p.speed_noise {
+            SpeedNoise::Absolute => self.walk.noisy_command(m.walk, m.realism, 1.0, rng),
+            SpeedNoise::Scaled => {
+                let v = self.walk.noisy_command(m.walk, m.realism, p.noise, rng);
+                let v = std::array::from_fn(|i| v[i].clamp(p.action_min[i], p.action_max[i]));
+                self.walk.command = v;
+                v
+            }
+        };
+        self.time += m.walk.period;
+        v
+    }
+
+    /// One control period with `action`. With [`Contact::Kick`] it returns at the first push,
+    /// the ball moving and the robot as it was, for the caller to roll out.
     pub fn advance<R: Rng>(
         &mut self,
         action: [f64; 3],
@@ -88,10 +114,8 @@ impl SoccerWorld {
         rng: &mut R,
     ) -> Option<Push> {
         let p = m.soccer;
-        self.walk.set_command(action, p, m.realism);
-        let v = self.walk.noisy_command(m.walk, m.realism, rng);
+        let v = self.command_period(action, m, rng);
         let dt = m.walk.period / f64::from(m.walk.substeps);
-        self.time += m.walk.period;
         for _ in 0..m.walk.substeps {
             self.walk.substep(v, dt, m.realism);
             let robot = self.robot();
@@ -100,17 +124,10 @@ impl SoccerWorld {
                 let mut draw =
                     || (0.8 * p.noise * rng.sample::<f64, _>(StandardNormal)).clamp(-clip, clip);
                 let (n0, n1) = (draw(), draw());
-                let pushed = push(
-                    &robot,
-                    &self.walk.world_velocity(),
-                    &self.ball.pos,
-                    p,
-                    n0,
-                    n1,
-                );
+                let pushed = push(&robot, &self.walk.world_velocity(), &self.ball, p, n0, n1);
                 self.ball.vel = pushed.velocity();
+                self.ball.direction = crate::field::unit_deg(pushed.heading);
                 if contact == Contact::Kick {
-                    self.walk.stop();
                     return Some(pushed);
                 }
             }

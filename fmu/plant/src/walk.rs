@@ -59,17 +59,18 @@ impl Walk {
         }
     }
 
-    /// The command scaled by one speed-noise draw, `clip(1 + sigma N, 1 +- bound_i)` per axis,
-    /// and by the odometry scale.
+    /// The command scaled by one speed-noise draw, `clip(1 + sigma N, 1 +- bound_scale
+    /// bound_i)` per axis, and by the odometry scale.
     pub fn noisy_command<R: Rng>(
         &self,
         w: &WalkParams,
         r: &RealismParams,
+        bound_scale: f64,
         rng: &mut R,
     ) -> [f64; 3] {
         let n: f64 = rng.sample(StandardNormal);
         std::array::from_fn(|i| {
-            let b = w.speed_noise_bound[i];
+            let b = bound_scale * w.speed_noise_bound[i];
             self.command[i]
                 * (1.0 + w.speed_noise_sigma * n).clamp(1.0 - b, 1.0 + b)
                 * r.odometry_scale[i]
@@ -128,7 +129,7 @@ mod tests {
             let steps = 50;
             for _ in 0..steps {
                 walk.set_command([100.0, 0.0, 0.0], &p, &r);
-                let v = walk.noisy_command(&w, &r, &mut rng);
+                let v = walk.noisy_command(&w, &r, 1.0, &mut rng);
                 for _ in 0..w.substeps {
                     walk.substep(v, w.period / f64::from(w.substeps), &r);
                 }
@@ -218,12 +219,31 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let (mut lo, mut hi) = (f64::MAX, f64::MIN);
         for _ in 0..10_000 {
-            let v = walk.noisy_command(&w, &r, &mut rng);
+            let v = walk.noisy_command(&w, &r, 1.0, &mut rng);
             assert!(v[0] >= 85.0 - 1e-9 && v[0] <= 115.0 + 1e-9);
             assert!(v[2] >= 19.4 - 1e-9 && v[2] <= 20.6 + 1e-9);
             lo = lo.min(v[0]);
             hi = hi.max(v[0]);
         }
         assert!(lo < 85.0 + 1e-9 && hi > 115.0 - 1e-9, "the clip is reached");
+    }
+
+    #[test]
+    fn noise_clip_scaled_by_noise_is_a_thousandth_of_the_absolute_one() {
+        // NOISE = 0.01: the vx factor stays within 1 +- 0.0015, the vtheta one 1 +- 0.0003.
+        let (w, r) = (WalkParams::default(), RealismParams::default());
+        let mut walk = Walk::standing(Isometry2::identity());
+        walk.command = [100.0, 50.0, 20.0];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        for _ in 0..10_000 {
+            let v = walk.noisy_command(&w, &r, 0.01, &mut rng);
+            assert!((v[0] / 100.0 - 1.0).abs() <= 0.0015 + 1e-12, "{}", v[0]);
+            assert!((v[2] / 20.0 - 1.0).abs() <= 0.0003 + 1e-12, "{}", v[2]);
+            lo = lo.min(v[0]);
+            hi = hi.max(v[0]);
+        }
+        // 0.3 N almost always leaves +-0.15 %: the clip is what bounds the factor.
+        assert!(lo < 99.85 + 1e-9 && hi > 100.15 - 1e-9, "{lo} {hi}");
     }
 }

@@ -3,7 +3,9 @@
 //! figures, and drl's sources checked against the plant.
 
 use drl::source::LinearSource;
-use nao_plant::{DribblingParams, EndCause, EpisodeMetrics, Plant, PlantConfig, TaskConfig};
+use nao_plant::{
+    DribblingParams, EndCause, EpisodeMetrics, KickModel, Plant, PlantConfig, TaskConfig,
+};
 
 fn run(cfg: PlantConfig, seed: u64, episodes: usize, source: LinearSource) -> Vec<EpisodeMetrics> {
     let mut plant = Plant::new(cfg, seed).expect("valid config");
@@ -23,7 +25,7 @@ fn rate(ms: &[EpisodeMetrics], pred: impl Fn(&EpisodeMetrics) -> bool) -> f64 {
 }
 
 #[test]
-fn kicking_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
+fn on_the_eq2_plant_both_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
     let hq = run(PlantConfig::default(), 1, 1000, LinearSource::kicking_hq());
     let lq = run(PlantConfig::default(), 1, 1000, LinearSource::kicking_lq());
     let pushed =
@@ -50,4 +52,19 @@ fn dribbling_source_fitness() {
     // 2000 episodes at seed 1: F 14.0 +- 0.2 % (paper, SimRobot 3D: about 45 %).
     assert!((10.0..20.0).contains(&mean), "F {mean}");
     assert!(rate(&ms, |m| m.end == EndCause::TargetReached) > 0.9);
+}
+
+#[test]
+fn on_the_authors_plant_hq_scores_about_a_fifth_and_lq_only_reaches_the_ball() {
+    let cfg = PlantConfig::kicking(KickModel::Authors2d);
+    let hq = run(cfg, 1, 1000, LinearSource::kicking_hq());
+    let lq = run(cfg, 1, 1000, LinearSource::kicking_lq());
+    let stopped = |m: &EpisodeMetrics| m.end == EndCause::Stopped;
+    // Seed 1: HQ 21.0 % goals, the rest stopped short; LQ pushes every ball and scores none
+    // (the paper: HQ "around 20 %", LQ "tuned only for achieving the ball").
+    let g_hq = rate(&hq, |m| m.goal);
+    assert!((0.15..0.27).contains(&g_hq), "HQ {g_hq}");
+    assert_eq!(rate(&hq, |m| m.goal || stopped(m)), 1.0);
+    assert!(rate(&lq, |m| m.goal) < 0.02, "LQ {}", rate(&lq, |m| m.goal));
+    assert_eq!(rate(&lq, |m| m.goal || stopped(m)), 1.0);
 }

@@ -149,6 +149,55 @@ pub struct SchemeStats {
     pub time_to_threshold: Option<MeanSe>,
     /// How many runs reach the threshold.
     pub runs_reaching_threshold: usize,
+    /// The authors' time to threshold: the first full-window episode at which the
+    /// run-averaged curve reaches the threshold (notes, "Metric"); `None` if it never does.
+    pub curve_time_to_threshold: Option<u32>,
+    /// Its bootstrap standard error over runs, from the resamples that reach the threshold.
+    pub curve_time_to_threshold_se: Option<f64>,
+}
+
+/// Bootstrap resamples behind [`SchemeStats::curve_time_to_threshold_se`].
+const BOOTSTRAP_RESAMPLES: usize = 400;
+
+/// The authors' time to threshold of the curve averaged over `runs` (indices into
+/// `run_stats`, repeats allowed); runs are aligned on their episode offsets.
+fn curve_crossing(run_stats: &[RunStats], runs: &[usize], metric: &MetricSpec) -> Option<u32> {
+    let len = runs.iter().map(|&r| run_stats[r].windowed.len()).min()?;
+    let mean: Vec<f64> = (0..len)
+        .map(|k| runs.iter().map(|&r| run_stats[r].windowed[k]).sum::<f64>() / runs.len() as f64)
+        .collect();
+    time_to_threshold(&mean, metric)
+}
+
+/// A small deterministic generator (SplitMix64) for the bootstrap: the same records always
+/// give the same standard error.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The authors' time to threshold and its bootstrap standard error over runs.
+fn curve_time_with_se(run_stats: &[RunStats], metric: &MetricSpec) -> (Option<u32>, Option<f64>) {
+    let all: Vec<usize> = (0..run_stats.len()).collect();
+    let point = curve_crossing(run_stats, &all, metric);
+    if point.is_none() || run_stats.len() < 2 {
+        return (point, None);
+    }
+    let mut state = 0x5EED_u64;
+    let n = run_stats.len();
+    let crossings: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
+        .filter_map(|_| {
+            let pick: Vec<usize> = (0..n)
+                .map(|_| (splitmix(&mut state) % n as u64) as usize)
+                .collect();
+            curve_crossing(run_stats, &pick, metric).map(f64::from)
+        })
+        .collect();
+    let se = mean_se(&crossings).map(|m| m.se * (m.n as f64).sqrt());
+    (point, se)
 }
 
 /// Groups `records` by scheme and run and computes every statistic. Schemes come in
@@ -255,12 +304,16 @@ fn one_scheme(
         .iter()
         .filter_map(|r| r.time_to_threshold.map(f64::from))
         .collect();
+    let (curve_time_to_threshold, curve_time_to_threshold_se) =
+        curve_time_with_se(&run_stats, metric);
     Ok(SchemeStats {
         name: name.to_string(),
         curve,
         final_perf,
         time_to_threshold: mean_se(&reached),
         runs_reaching_threshold: reached.len(),
+        curve_time_to_threshold,
+        curve_time_to_threshold_se,
         runs: run_stats,
     })
 }
@@ -281,6 +334,32 @@ mod tests {
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn authors_time_to_threshold_is_where_the_averaged_curve_crosses() {
+        // Three runs crossing 40 at points 3, 5 and never: their mean crosses at point 4
+        // (1-based 5), later than the per-run mean of the two that reach it (4 + 1).
+        let m = spec(Better::Higher, 40.0, 1);
+        let run = |w: &[f64]| RunStats {
+            run: 0,
+            first_episode: 0,
+            windowed: w.to_vec(),
+            time_to_threshold: time_to_threshold(w, &m),
+        };
+        let runs = [
+            run(&[0.0, 10.0, 30.0, 50.0, 60.0, 60.0]),
+            run(&[0.0, 0.0, 10.0, 20.0, 45.0, 50.0]),
+            run(&[0.0, 0.0, 0.0, 10.0, 20.0, 30.0]),
+        ];
+        assert_eq!(curve_crossing(&runs, &[0, 1, 2], &m), Some(5));
+        assert_eq!(curve_crossing(&runs, &[2, 2, 2], &m), None);
+        let (t, se) = curve_time_with_se(&runs, &m);
+        assert_eq!(t, Some(5));
+        let se = se.unwrap();
+        assert!(se > 0.0 && se < 2.0, "{se}");
+        // Deterministic: the same runs give the same standard error.
+        assert_eq!(curve_time_with_se(&runs, &m).1, Some(se));
     }
 
     #[test]

@@ -4,8 +4,11 @@
 //! `summary.json` is exactly
 //! `{"scenario", "metric": {"name", "better", "threshold", "window"}, "episodes", "runs",
 //! "schemes": [{"name", "final_mean", "final_se", "time_to_threshold_mean",
-//! "time_to_threshold_se", "runs_reaching_threshold", "wall_s"}]}`, with the time to
-//! threshold `null` when no run of the scheme reaches it.
+//! "time_to_threshold_se", "runs_reaching_threshold", "curve_time_to_threshold",
+//! "curve_time_to_threshold_se", "wall_s"}]}`, with a time to threshold `null` when it is
+//! not reached. Two definitions sit side by side: `time_to_threshold_*` is the mean over the
+//! runs that reach the threshold; `curve_time_to_threshold` is the authors' (the first
+//! episode at which the run-averaged curve reaches it), with a bootstrap standard error.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -56,6 +59,13 @@ pub struct SchemeSummary {
     pub time_to_threshold_se: Option<f64>,
     /// How many runs reach the threshold.
     pub runs_reaching_threshold: usize,
+    /// The authors' time to threshold: the first episode at which the run-averaged curve
+    /// reaches it; `None` if it never does.
+    #[serde(default)]
+    pub curve_time_to_threshold: Option<u32>,
+    /// Bootstrap standard error (over runs) of `curve_time_to_threshold`.
+    #[serde(default)]
+    pub curve_time_to_threshold_se: Option<f64>,
     /// Wall-clock time spent on the scheme, in s (0 when not measured).
     pub wall_s: f64,
 }
@@ -83,6 +93,8 @@ impl Summary {
                     time_to_threshold_mean: s.time_to_threshold.map(|t| t.mean),
                     time_to_threshold_se: s.time_to_threshold.map(|t| t.se),
                     runs_reaching_threshold: s.runs_reaching_threshold,
+                    curve_time_to_threshold: s.curve_time_to_threshold,
+                    curve_time_to_threshold_se: s.curve_time_to_threshold_se,
                     wall_s: wall_s.get(&s.name).copied().unwrap_or(0.0),
                 })
                 .collect(),
@@ -118,7 +130,11 @@ pub fn summary_markdown(summary: &Summary, paper: &BTreeMap<String, PaperFigures
     let _ = writeln!(
         out,
         "Scenario `{}`: metric `{}` ({better} is better), windowed mean over the last {} \
-         episodes, threshold {}; {} runs of {} episodes per scheme.\n",
+         episodes, threshold {}; {} runs of {} episodes per scheme. Final performance: each \
+         run's mean over its last window, averaged over runs. Time to threshold, as the \
+         authors define it: the first episode at which the run-averaged curve reaches the \
+         threshold (± a bootstrap SE over runs); beside it the mean over the runs that reach \
+         it on their own.\n",
         summary.scenario,
         m.name,
         m.window,
@@ -128,20 +144,26 @@ pub fn summary_markdown(summary: &Summary, paper: &BTreeMap<String, PaperFigures
     );
     let _ = writeln!(
         out,
-        "| Approach | Final performance (mean ± SE) | Time to threshold {} (mean ± SE, runs \
-         reaching) | Paper final | Paper time to threshold | Wall time (s) |",
+        "| Approach | Final performance (mean ± SE) | Time to threshold {0} (authors', ± \
+         bootstrap SE) | Per-run time to threshold {0} (mean ± SE, runs reaching) | Paper \
+         final | Paper time to threshold | Wall time (s) |",
         fmt_num(m.threshold)
     );
-    out.push_str("|---|---|---|---|---|---|\n");
+    out.push_str("|---|---|---|---|---|---|---|\n");
     for s in &summary.schemes {
         let ttt = match (s.time_to_threshold_mean, s.time_to_threshold_se) {
             (Some(mean), Some(se)) => format!("{mean:.1} ± {se:.1}"),
             _ => "not reached".to_string(),
         };
+        let curve = match (s.curve_time_to_threshold, s.curve_time_to_threshold_se) {
+            (Some(t), Some(se)) => format!("{t} ± {se:.0}"),
+            (Some(t), None) => format!("{t}"),
+            (None, _) => "not reached".to_string(),
+        };
         let figures = paper.get(&s.name).copied().unwrap_or_default();
         let _ = writeln!(
             out,
-            "| {} | {:.2} ± {:.2} | {ttt} ({}/{}) | {} | {} | {:.1} |",
+            "| {} | {:.2} ± {:.2} | {curve} | {ttt} ({}/{}) | {} | {} | {:.1} |",
             s.name,
             s.final_mean,
             s.final_se,

@@ -4,13 +4,83 @@ use nalgebra::Point2;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use super::EndSignal;
 use super::TaskStep;
 use crate::config::{check_range, ConfigError};
 use crate::field::FieldParams;
 use crate::metrics::EndCause;
 use crate::observe::{pose_for, Observation};
-use crate::params::SoccerParams;
+use crate::params::{PushReference, SoccerParams, SpeedNoise, WalkParams};
 use crate::soccer::{uniform, Contact, Models, SoccerWorld};
+
+/// Which reward the dribbling task gives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DribbleReward {
+    /// The paper's Eq. 6: +-1 per agent.
+    #[default]
+    Eq6,
+    /// The authors' 2D code: graded continuous rewards in [-1, 1] with the same thresholds
+    /// (notes: "graded continuous rewards with thresholds [250, 15, 15]"). Ours: r_x =
+    /// clip(1 - rho/rho_th, -1, 1) times vx / vx,max when positive; r_y = clip(1 -
+    /// |phi|/phi_th, -1, 1); r_theta = clip(1 - |gamma|/gamma_th, -1, 1).
+    Graded,
+}
+
+/// The two readings of the dribbling task, as presets of [`DribblingParams`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DribblingModel {
+    /// The paper's Eq. 6 on a start arc (its numbers came from the 3D simulator).
+    #[default]
+    Eq6,
+    /// The authors' 2D dribbling code (notes, last section): graded rewards with thresholds
+    /// [250, 15, 15], a fixed start, success when the ball has travelled 5.75 m, a speed-noise
+    /// clip of [1.5, 0.5, 0.3] %, every end bootstrapping.
+    #[serde(rename = "authors-2d")]
+    Authors2d,
+}
+
+impl DribblingModel {
+    /// Its name in scenario files and the FMU's `model` parameter.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Eq6 => "eq6",
+            Self::Authors2d => "authors-2d",
+        }
+    }
+
+    /// The model of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Eq6, Self::Authors2d]
+            .into_iter()
+            .find(|m| m.name() == name)
+    }
+
+    /// Its dribbling parameters.
+    pub fn params(self) -> DribblingParams {
+        let d = DribblingParams::default();
+        match self {
+            Self::Eq6 => d,
+            Self::Authors2d => DribblingParams {
+                soccer: SoccerParams {
+                    push_reference: PushReference::BallDirection,
+                    speed_noise: SpeedNoise::Scaled,
+                    ..d.soccer
+                },
+                speed_noise_bound: [0.15, 0.05, 0.03],
+                start_phi: 0.0,
+                target: [d.ball_start[0] + 5750.0, d.ball_start[1]],
+                gamma_th: 15.0,
+                phi_th: 15.0,
+                reward: DribbleReward::Graded,
+                end_signal: EndSignal::Bootstrap,
+                failure_penalty: 0.0,
+                ..d
+            },
+        }
+    }
+}
 
 /// Parameters of the dribbling task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -38,11 +108,19 @@ pub struct DribblingParams {
     pub phi_th: f64,
     /// vx,max' / vx,max of Eq. 6. Paper: 0.9.
     pub vx_fraction: f64,
-    /// Losing the ball for good (ball or robot off the field) gives every agent
-    /// `-1 / (1 - failure_discount)`, the return of the fault state for ever. Ours: with the
-    /// plain -1 a learner ends its run of -1s by walking off the field, and learns to. 0.99,
-    /// the learners' discount; 0 gives the plain Eq. 6 rewards.
-    pub failure_discount: f64,
+    /// Eq. 6 or the authors' graded rewards.
+    pub reward: DribbleReward,
+    /// The speed-noise clip `[x, y, theta]` of this task, replacing the walk's (with
+    /// [`SpeedNoise::Scaled`] it is scaled by NOISE). Negative entries: the walk's.
+    pub speed_noise_bound: [f64; 3],
+    /// Which ends bootstrap: semantic (the timeout only) or every end (the authors' code).
+    pub end_signal: EndSignal,
+    /// Reward units subtracted from every agent's reward when the ball is lost for good
+    /// (ball or robot off the field, a true terminal state). Ours: with the plain -1 a
+    /// learner ends its run of -1s by walking off the field, and learns to. `eq6`: 99, so
+    /// the end pays -100, the return of the fault state for ever at discount 0.99; the
+    /// authors' code: 0 (its ends bootstrap).
+    pub failure_penalty: f64,
 }
 
 impl Default for DribblingParams {
@@ -58,7 +136,10 @@ impl Default for DribblingParams {
             gamma_th: 25.0,
             phi_th: 25.0,
             vx_fraction: 0.9,
-            failure_discount: 0.99,
+            reward: DribbleReward::Eq6,
+            speed_noise_bound: [-1.0; 3],
+            end_signal: EndSignal::Semantic,
+            failure_penalty: 99.0,
         }
     }
 }
@@ -76,12 +157,10 @@ impl DribblingParams {
         check_range("dribbling.gamma_th", self.gamma_th, 0.0, 180.0)?;
         check_range("dribbling.phi_th", self.phi_th, 0.0, 180.0)?;
         check_range("dribbling.vx_fraction", self.vx_fraction, 0.0, 2.0)?;
-        check_range(
-            "dribbling.failure_discount",
-            self.failure_discount,
-            0.0,
-            0.9999,
-        )?;
+        check_range("dribbling.failure_penalty", self.failure_penalty, 0.0, 1e6)?;
+        for b in self.speed_noise_bound {
+            check_range("dribbling.speed_noise_bound", b, -1.0, 1.0)?;
+        }
         let (ball, target) = (Point2::from(self.ball_start), Point2::from(self.target));
         if !field.contains(&ball) || !field.contains(&target) || target.x <= ball.x {
             return Err(ConfigError::Geometry(
@@ -96,6 +175,17 @@ impl DribblingParams {
         Ok(())
     }
 
+    /// The walk this task runs on: `walk` with this task's speed-noise clip, if it has one.
+    pub(crate) fn walk(&self, walk: &WalkParams) -> WalkParams {
+        let mut w = *walk;
+        for (b, own) in w.speed_noise_bound.iter_mut().zip(self.speed_noise_bound) {
+            if own >= 0.0 {
+                *b = own;
+            }
+        }
+        w
+    }
+
     /// The fault state of the paper: rho > rho_th or |gamma| > gamma_th or |phi| > phi_th.
     pub fn fault(&self, o: &Observation) -> bool {
         o.rho > self.rho_th || o.gamma.abs() > self.gamma_th || o.phi.abs() > self.phi_th
@@ -106,6 +196,20 @@ impl DribblingParams {
     /// printed Eq. 6 has "vx < vx,max'", which contradicts the text ("reinforces walking
     /// forward at maximum speed"), so we follow the text.
     pub fn rewards(&self, o: &Observation, vx: f64) -> [f64; 3] {
+        if self.reward == DribbleReward::Graded {
+            let graded = |x: f64, th: f64| (1.0 - x / th).clamp(-1.0, 1.0);
+            let near = graded(o.rho, self.rho_th);
+            let rx = if near > 0.0 {
+                near * (vx / self.soccer.action_max[0]).clamp(0.0, 1.0)
+            } else {
+                near
+            };
+            return [
+                rx,
+                graded(o.phi.abs(), self.phi_th),
+                graded(o.gamma.abs(), self.gamma_th),
+            ];
+        }
         let pm = |b: bool| if b { 1.0 } else { -1.0 };
         let controlled =
             o.rho < self.rho_th && o.gamma.abs() < self.gamma_th && o.phi.abs() < self.phi_th;
@@ -164,8 +268,14 @@ impl Dribbling {
         } else {
             None
         };
-        if matches!(s.end, Some(EndCause::BallOut | EndCause::RobotOut)) {
-            s.rewards = [-1.0 / (1.0 - p.failure_discount); 3];
+        if let Some(end) = s.end {
+            s.truncated = match p.end_signal {
+                EndSignal::Semantic => end == EndCause::Timeout,
+                EndSignal::Bootstrap => true,
+            };
+            if !s.truncated && matches!(end, EndCause::BallOut | EndCause::RobotOut) {
+                s.rewards = s.rewards.map(|r| r - p.failure_penalty);
+            }
         }
         s
     }

@@ -4,8 +4,8 @@ mod dribbling;
 mod kicking;
 mod mountain_car;
 
-pub use dribbling::DribblingParams;
-pub use kicking::{KickReward, KickingParams};
+pub use dribbling::{DribbleReward, DribblingModel, DribblingParams};
+pub use kicking::{EndSignal, KickEnds, KickModel, KickReward, KickingParams, RollOut};
 pub use mountain_car::MountainCarParams;
 
 pub(crate) use dribbling::Dribbling;
@@ -20,6 +20,8 @@ pub(crate) struct TaskStep {
     pub obs: [f64; 4],
     pub rewards: [f64; 3],
     pub end: Option<EndCause>,
+    /// The end is a truncation: the learners' last update bootstraps.
+    pub truncated: bool,
     /// Executed forward speed in mm/s (dribbling's %S_Fmax).
     pub forward_speed: f64,
     /// The step ended in the fault state (dribbling's %T_FS).
@@ -32,6 +34,7 @@ impl TaskStep {
             obs,
             rewards,
             end: None,
+            truncated: false,
             forward_speed: 0.0,
             fault: false,
         }

@@ -26,12 +26,6 @@ pub struct MountainCarParams {
     pub start: f64,
     /// Step limit of an episode. Notes: 5000.
     pub max_steps: u64,
-    /// At the step limit an agent still short of its goal gets `-1 / (1 - this)`, the return
-    /// of staying short for ever. Ours: the limit truncates the task, and with the plain -1
-    /// the learner's terminal update makes a stalled state look almost free, so a run that
-    /// stalls once stays stalled (Pardo et al. 2018, "Time limits in reinforcement
-    /// learning"). 0.99, the learners' discount; 0 gives the plain -1.
-    pub truncation_discount: f64,
 }
 
 impl Default for MountainCarParams {
@@ -45,7 +39,6 @@ impl Default for MountainCarParams {
             goal: 0.5,
             start: -std::f64::consts::FRAC_PI_6,
             max_steps: 5000,
-            truncation_discount: 0.99,
         }
     }
 }
@@ -76,22 +69,15 @@ impl MountainCarParams {
             self.x_range[1],
         )?;
         check_range("mountain_car.max_steps", self.max_steps as f64, 1.0, 1e12)?;
-        check_range(
-            "mountain_car.truncation_discount",
-            self.truncation_discount,
-            0.0,
-            0.9999,
-        )?;
         Ok(())
     }
 }
 
-/// A running episode: `[x, xdot]` per axis and whether each has reached its goal.
+/// A running episode: `[x, xdot]` per axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub(crate) struct MountainCar {
     pub pos: [f64; 2],
     pub vel: [f64; 2],
-    pub reached: [bool; 2],
     pub steps: u64,
 }
 
@@ -100,7 +86,6 @@ impl MountainCar {
         Self {
             pos: [p.start; 2],
             vel: [0.0; 2],
-            reached: [false; 2],
             steps: 0,
         }
     }
@@ -111,13 +96,12 @@ impl MountainCar {
 
     /// One step with forces `[fx, fy]` (clipped to [-1, 1]): per axis
     /// v' = damping (v + force F - gravity cos 3x), clipped to +-v_max, x' = x + v'.
-    /// Each agent gets -1 per step until its coordinate has reached the goal, then 0.
+    /// Each agent gets -1 while its coordinate is short of the goal and 0 while it is at or
+    /// past it, read from the new position (the authors' code: no flag stays set once
+    /// reached; their CRL gets -1 until both are there, the minimum of the two). The episode
+    /// ends when both are at the goal together; the step limit truncates it.
     pub fn step(&mut self, action: [f64; 3], p: &MountainCarParams) -> TaskStep {
-        let mut rewards = [0.0; 3];
         for i in 0..2 {
-            if !self.reached[i] {
-                rewards[i] = -1.0;
-            }
             let f = action[i].clamp(-1.0, 1.0);
             let (x, v) = (self.pos[i], self.vel[i]);
             let mut v = (p.damping * (v + p.force * f - p.gravity * (3.0 * x).cos()))
@@ -129,16 +113,16 @@ impl MountainCar {
             }
             self.pos[i] = x;
             self.vel[i] = v;
-            self.reached[i] |= x >= p.goal;
         }
         self.steps += 1;
+        let at_goal = self.pos.map(|x| x >= p.goal);
+        let reward = |there: bool| if there { 0.0 } else { -1.0 };
+        let rewards = [reward(at_goal[0]), reward(at_goal[1]), 0.0];
         let mut s = TaskStep::new(self.obs(), rewards);
-        s.end = if self.reached[0] && self.reached[1] {
+        s.end = if at_goal[0] && at_goal[1] {
             Some(EndCause::BothAtGoal)
         } else if self.steps >= p.max_steps {
-            for r in &mut s.rewards[..2] {
-                *r /= 1.0 - p.truncation_discount;
-            }
+            s.truncated = true;
             Some(EndCause::StepLimit)
         } else {
             None
