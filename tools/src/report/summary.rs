@@ -214,6 +214,8 @@ mod tests {
                     time_to_threshold_mean: Some(775.0),
                     time_to_threshold_se: Some(30.0),
                     runs_reaching_threshold: 25,
+                    curve_time_to_threshold: Some(760),
+                    curve_time_to_threshold_se: Some(41.5),
                     wall_s: 12.5,
                 },
                 SchemeSummary {
@@ -223,6 +225,8 @@ mod tests {
                     time_to_threshold_mean: None,
                     time_to_threshold_se: None,
                     runs_reaching_threshold: 0,
+                    curve_time_to_threshold: None,
+                    curve_time_to_threshold_se: None,
                     wall_s: 3.0,
                 },
             ],
@@ -257,6 +261,8 @@ mod tests {
             assert_eq!(
                 keys(s),
                 [
+                    "curve_time_to_threshold",
+                    "curve_time_to_threshold_se",
                     "final_mean",
                     "final_se",
                     "name",
@@ -275,6 +281,8 @@ mod tests {
         assert_eq!(schemes[0]["time_to_threshold_se"].as_f64(), Some(30.0));
         assert!(schemes[1]["time_to_threshold_mean"].is_null());
         assert!(schemes[1]["time_to_threshold_se"].is_null());
+        assert_eq!(schemes[0]["curve_time_to_threshold"].as_u64(), Some(760));
+        assert!(schemes[1]["curve_time_to_threshold"].is_null());
         let lower = serde_json::to_value(Better::Lower).unwrap();
         assert_eq!(lower, "lower");
     }
@@ -323,12 +331,12 @@ mod tests {
             .unwrap();
         assert_eq!(
             neash,
-            "| DRL+NeASh-SrcHQ | 54.50 ± 1.25 | 775.0 ± 30.0 (25/25) | 54.55 | 775 | 12.5 |"
+            "| DRL+NeASh-SrcHQ | 54.50 ± 1.25 | 760 ± 42 | 775.0 ± 30.0 (25/25) | 54.55 | 775 | 12.5 |"
         );
         let ind = md.lines().find(|l| l.starts_with("| DRL-Ind")).unwrap();
         assert_eq!(
             ind,
-            "| DRL-Ind | 20.00 ± 0.50 | not reached (0/25) | 40.16 | — | 3.0 |"
+            "| DRL-Ind | 20.00 ± 0.50 | not reached | not reached (0/25) | 40.16 | — | 3.0 |"
         );
     }
 
