@@ -35,7 +35,8 @@ pub enum Command {
     },
     /// Simulate any FMI 2.0 co-simulation FMU alone; the CSV has time first, then the outputs.
     Simulate(SimulateArgs),
-    /// Run a scenario: every scheme, every run, and the reports.
+    /// Run a scenario: every scheme, every run, and the reports; on an ablation file, every
+    /// variant of its base scenario and the ablation table.
     Run(RunArgs),
     /// Hill-climb scheme parameters on our plant and write the best as a scenario file.
     Tune(TuneArgs),
@@ -98,7 +99,7 @@ pub enum Command {
 }
 
 /// Arguments of `naodrl run`.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
     /// Scenario file.
     pub scenario: PathBuf,

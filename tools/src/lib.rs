@@ -7,12 +7,14 @@
 //! - [`master`]: steps the controller against the plant, Gauss-Seidel, through
 //!   [`fmi2::Slave`] (natively or through the packed FMUs).
 //! - [`runner`]: a scenario's schemes and runs on all cores, checkpoints and resume, and the
-//!   [`report`]s; [`scenario`] reads the TOML files.
+//!   [`report`]s; [`scenario`] reads the TOML files; [`ablation`] runs a scenario under a
+//!   list of variants.
 //! - [`pack`], [`simulate`], [`ssp`]: FMUs out, any FMU simulated alone, the loop as SSP.
 //! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters.
 //! - [`robot`]: the bridge, the emulated robot, the recorder, the message codec.
 #![deny(missing_docs)]
 
+pub mod ablation;
 pub mod bench;
 pub mod cli;
 pub mod master;

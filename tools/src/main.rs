@@ -13,6 +13,9 @@ fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Simulate(args) => naodrl::simulate::simulate(&args),
+        Command::Run(args) if naodrl::ablation::is_ablation(&args.scenario)? => {
+            naodrl::ablation::run(&args).map(|_| ())
+        }
         Command::Run(args) => naodrl::runner::run_command(&args).map(|_| ()),
         Command::Tune(args) => naodrl::tune::tune(&args),
         Command::Plot { dir } => {

@@ -235,7 +235,9 @@ params = { neash_rho = 25.0, dec = 29 }
         let mut n = 0;
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "toml") {
+            if path.extension().is_some_and(|e| e == "toml")
+                && !crate::ablation::is_ablation(&path).unwrap()
+            {
                 Scenario::load(&path).unwrap();
                 n += 1;
             }

@@ -25,7 +25,9 @@ use anyhow::Result;
 pub use plot::{ensure_font, plot_learning_curves, DEFAULT_FONT};
 pub use records::{read_episodes, write_curves, EpisodeRecord, EpisodeWriter, EPISODE_COLUMNS};
 pub use stats::{scheme_stats, Better, MeanSe, MetricSpec, SchemeStats};
-pub use summary::{read_summary, summary_markdown, write_summary_json, PaperFigures, Summary};
+pub use summary::{
+    read_summary, summary_markdown, write_summary_json, PaperFigures, SchemeSummary, Summary,
+};
 
 /// File name of the per-episode records.
 pub const EPISODES_CSV: &str = "episodes.csv";

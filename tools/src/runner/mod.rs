@@ -60,7 +60,17 @@ pub struct Plan {
 
 /// `naodrl run`.
 pub fn run_command(args: &RunArgs) -> anyhow::Result<Summary> {
-    let scenario = Scenario::load(&args.scenario)?;
+    let plan = plan(args, Scenario::load(&args.scenario)?, &args.out)?;
+    let summary = run(&plan)?;
+    eprintln!(
+        "{}",
+        report::summary_markdown(&summary, &paper_figures(&plan))
+    );
+    Ok(summary)
+}
+
+/// The plan of `scenario` under the command line `args`, written to `out`.
+pub fn plan(args: &RunArgs, scenario: Scenario, out: &Path) -> anyhow::Result<Plan> {
     let selected: Vec<usize> = {
         let chosen = scenario.select(&args.schemes)?;
         scenario
@@ -79,7 +89,7 @@ pub fn run_command(args: &RunArgs) -> anyhow::Result<Summary> {
     } else {
         None
     };
-    let plan = Plan {
+    Ok(Plan {
         runs: args.runs.unwrap_or(scenario.runs),
         episodes: args.episodes.unwrap_or(scenario.episodes),
         seed: args.seed.unwrap_or(scenario.seed),
@@ -87,18 +97,12 @@ pub fn run_command(args: &RunArgs) -> anyhow::Result<Summary> {
         schemes: selected,
         via: args.via,
         jobs: args.jobs.unwrap_or_else(default_jobs),
-        out: args.out.clone(),
+        out: out.to_path_buf(),
         resume: args.resume,
         checkpoint_every: args.checkpoint_every,
         telemetry,
         progress: !args.quiet,
-    };
-    let summary = run(&plan)?;
-    eprintln!(
-        "{}",
-        report::summary_markdown(&summary, &paper_figures(&plan))
-    );
-    Ok(summary)
+    })
 }
 
 /// All cores.
@@ -106,7 +110,8 @@ pub fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-fn paper_figures(plan: &Plan) -> BTreeMap<String, PaperFigures> {
+/// The paper's figures of the plan's schemes, by name.
+pub fn paper_figures(plan: &Plan) -> BTreeMap<String, PaperFigures> {
     plan.schemes
         .iter()
         .map(|&i| {

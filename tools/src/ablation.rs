@@ -1,0 +1,345 @@
+//! Ablations: one scenario run under a list of variants, each switching some plant or
+//! controller parameters, and a table of each scheme's final performance and time to
+//! threshold per variant, against the first scheme.
+//!
+//! An ablation file names its base scenario and the schemes to run, then the variants:
+//!
+//! ```toml
+//! base = "kicking-2d.toml"          # relative to this file
+//! schemes = ["Ind", "CoSh-SrcHQ", "NeASh-SrcHQ"]
+//!
+//! [[variant]]
+//! name = "authors-2d"               # the base as it is
+//!
+//! [[variant]]
+//! name = "push against the bearing"
+//! plant = { push_reference = "bearing" }
+//! params = { draws = "synchronized" }   # applied to every scheme
+//! ```
+//!
+//! `naodrl run FILE --out DIR` runs each variant into `DIR/<k>-<slug>/` (the usual files of a
+//! run) and writes `DIR/ablation.md` and `DIR/ablation.json`.
+
+use std::path::Path;
+
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+
+use crate::cli::RunArgs;
+use crate::report::Summary;
+use crate::runner;
+use crate::scenario::Scenario;
+
+/// One variant of an ablation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Its name in the table.
+    pub name: String,
+    /// Plant parameters set on top of the base scenario's `[plant]`.
+    #[serde(default)]
+    pub plant: toml::Table,
+    /// Controller parameters set on top of every scheme's `params`.
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+/// An ablation file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ablation {
+    /// The base scenario, relative to the ablation file.
+    pub base: String,
+    /// The base's schemes to run (all when empty); the first is the one the others are
+    /// compared with.
+    #[serde(default)]
+    pub schemes: Vec<String>,
+    /// The variants, in table order.
+    #[serde(rename = "variant")]
+    pub variants: Vec<Variant>,
+}
+
+/// One row of `ablation.json`: a scheme under a variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AblationRow {
+    /// Variant name.
+    pub variant: String,
+    /// Scheme name.
+    pub scheme: String,
+    /// Mean final performance and its standard error.
+    pub final_mean: f64,
+    /// Standard error of the final performance.
+    pub final_se: f64,
+    /// Final performance minus the first scheme's, and the standard error of the difference.
+    pub final_gain: f64,
+    /// Standard error of `final_gain` (independent runs: sqrt(se_a^2 + se_b^2)).
+    pub final_gain_se: f64,
+    /// The authors' time to threshold (run-averaged curve), if reached.
+    pub time_to_threshold: Option<u32>,
+    /// Its bootstrap standard error.
+    pub time_to_threshold_se: Option<f64>,
+    /// Time to threshold over the first scheme's, when both reach it.
+    pub time_ratio: Option<f64>,
+}
+
+/// Whether the file at `path` is an ablation (it has `base` and `[[variant]]`).
+pub fn is_ablation(path: &Path) -> anyhow::Result<bool> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading scenario {}", path.display()))?;
+    let table: toml::Table = toml::from_str(&text).with_context(|| path.display().to_string())?;
+    Ok(table.contains_key("base") && table.contains_key("variant"))
+}
+
+impl Ablation {
+    /// Reads an ablation file.
+    pub fn load(path: &Path) -> anyhow::Result<Ablation> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading ablation {}", path.display()))?;
+        let a: Ablation =
+            toml::from_str(&text).with_context(|| format!("ablation {}", path.display()))?;
+        if a.variants.is_empty() {
+            bail!("ablation {} has no [[variant]]", path.display());
+        }
+        Ok(a)
+    }
+
+    /// The base scenario under `variant`, checked like any scenario file.
+    pub fn scenario(base_text: &str, variant: &Variant) -> anyhow::Result<Scenario> {
+        let mut t: toml::Table = toml::from_str(base_text)?;
+        let name = t.get("name").and_then(|v| v.as_str()).unwrap_or("scenario");
+        let name = format!("{name} / {}", variant.name);
+        t.insert("name".into(), name.into());
+        merge(&mut t, "plant", &variant.plant);
+        if let Some(toml::Value::Array(schemes)) = t.get_mut("scheme") {
+            for scheme in schemes.iter_mut().filter_map(toml::Value::as_table_mut) {
+                merge(scheme, "params", &variant.params);
+            }
+        }
+        let text = toml::to_string(&t)?;
+        Scenario::parse(&text).with_context(|| format!("variant \"{}\"", variant.name))
+    }
+}
+
+/// Sets every key of `extra` in the sub-table `key` of `t`.
+fn merge(t: &mut toml::Table, key: &str, extra: &toml::Table) {
+    if extra.is_empty() {
+        return;
+    }
+    let entry = t
+        .entry(key.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let Some(sub) = entry.as_table_mut() {
+        for (k, v) in extra {
+            sub.insert(k.clone(), v.clone());
+        }
+    }
+}
+
+/// A variant's directory name: its index and its name in lower-case words.
+fn slug(k: usize, name: &str) -> String {
+    let words: Vec<String> = name
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_ascii_lowercase)
+        .collect();
+    format!("{k:02}-{}", words.join("-"))
+}
+
+/// `naodrl run` on an ablation file.
+pub fn run(args: &RunArgs) -> anyhow::Result<Vec<AblationRow>> {
+    let ablation = Ablation::load(&args.scenario)?;
+    let dir = args.scenario.parent().unwrap_or(Path::new("."));
+    let base_path = dir.join(&ablation.base);
+    let base_text = std::fs::read_to_string(&base_path)
+        .with_context(|| format!("reading base scenario {}", base_path.display()))?;
+    let mut args_for = RunArgs::clone(args);
+    if args_for.schemes.is_empty() {
+        args_for.schemes = ablation.schemes.clone();
+    }
+    let mut rows = Vec::new();
+    for (k, variant) in ablation.variants.iter().enumerate() {
+        let scenario = Ablation::scenario(&base_text, variant)?;
+        let out = args.out.join(slug(k, &variant.name));
+        eprintln!("== variant {}: {}", k, variant.name);
+        let plan = runner::plan(&args_for, scenario, &out)?;
+        let summary = runner::run(&plan)?;
+        rows.extend(rows_of(&variant.name, &summary));
+    }
+    let md = markdown(&rows, &args.scenario);
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("ablation.md"), &md)?;
+    std::fs::write(
+        args.out.join("ablation.json"),
+        serde_json::to_string_pretty(&rows)? + "\n",
+    )?;
+    eprintln!("{md}");
+    Ok(rows)
+}
+
+/// The rows of one variant's summary, compared with its first scheme.
+pub fn rows_of(variant: &str, summary: &Summary) -> Vec<AblationRow> {
+    let Some(first) = summary.schemes.first() else {
+        return Vec::new();
+    };
+    summary
+        .schemes
+        .iter()
+        .map(|s| AblationRow {
+            variant: variant.to_string(),
+            scheme: s.name.clone(),
+            final_mean: s.final_mean,
+            final_se: s.final_se,
+            final_gain: s.final_mean - first.final_mean,
+            final_gain_se: s.final_se.hypot(first.final_se),
+            time_to_threshold: s.curve_time_to_threshold,
+            time_to_threshold_se: s.curve_time_to_threshold_se,
+            time_ratio: match (s.curve_time_to_threshold, first.curve_time_to_threshold) {
+                (Some(a), Some(b)) if b > 0 => Some(f64::from(a) / f64::from(b)),
+                _ => None,
+            },
+        })
+        .collect()
+}
+
+/// `ablation.md`: one row per variant and scheme.
+pub fn markdown(rows: &[AblationRow], file: &Path) -> String {
+    let mut out = format!(
+        "# Ablation `{}`\n\nFinal performance (mean ± SE over runs), its gain over the first \
+         scheme (± SE of the difference), the authors' time to threshold (± bootstrap SE) and \
+         its ratio to the first scheme's.\n\n| Variant | Scheme | Final | Gain | Time to \
+         threshold | Time ratio |\n|---|---|---|---|---|---|\n",
+        file.display()
+    );
+    for r in rows {
+        let time = match (r.time_to_threshold, r.time_to_threshold_se) {
+            (Some(t), Some(se)) => format!("{t} ± {se:.0}"),
+            (Some(t), None) => t.to_string(),
+            (None, _) => "not reached".into(),
+        };
+        let ratio = r.time_ratio.map_or("—".into(), |x| format!("{x:.2}"));
+        out.push_str(&format!(
+            "| {} | {} | {:.2} ± {:.2} | {:+.2} ± {:.2} | {time} | {ratio} |\n",
+            r.variant, r.scheme, r.final_mean, r.final_se, r.final_gain, r.final_gain_se
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Value;
+
+    const BASE: &str = r#"
+name = "k"
+task = "kicking"
+episodes = 10
+runs = 2
+[metric]
+name = "scored_goal_rate"
+better = "higher"
+threshold = 40.0
+window = 5
+[plant]
+model = "authors-2d"
+[[scheme]]
+name = "Ind"
+kind = "Ind"
+params = { dec = 15 }
+[[scheme]]
+name = "CoSh"
+kind = "CoSh"
+source = "kicking-hq"
+"#;
+
+    fn variant(text: &str) -> Variant {
+        toml::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn a_variant_sets_plant_and_scheme_parameters_on_the_base() {
+        let v = variant("name = \"bearing\"\nplant = { push_reference = \"bearing\" }\nparams = { alpha = 0.1 }");
+        let s = Ablation::scenario(BASE, &v).unwrap();
+        assert_eq!(s.name, "k / bearing");
+        assert_eq!(
+            s.plant["model"].get_ref(),
+            &Value::Text("authors-2d".into())
+        );
+        assert_eq!(
+            s.plant["push_reference"].get_ref(),
+            &Value::Text("bearing".into())
+        );
+        for scheme in &s.schemes {
+            assert_eq!(scheme.params["alpha"].get_ref(), &Value::Real(0.1));
+        }
+        assert_eq!(s.schemes[0].params["dec"].get_ref(), &Value::Int(15));
+        // A typo in a variant is caught like one in a scenario.
+        let bad = variant("name = \"typo\"\nplant = { push_referense = \"bearing\" }");
+        let e = format!("{:#}", Ablation::scenario(BASE, &bad).unwrap_err());
+        assert!(e.contains("typo") && e.contains("push_referense"), "{e}");
+    }
+
+    #[test]
+    fn rows_compare_with_the_first_scheme() {
+        let line = |name: &str, mean: f64, se: f64, t: Option<u32>| crate::report::SchemeSummary {
+            name: name.into(),
+            final_mean: mean,
+            final_se: se,
+            time_to_threshold_mean: None,
+            time_to_threshold_se: None,
+            runs_reaching_threshold: 0,
+            curve_time_to_threshold: t,
+            curve_time_to_threshold_se: t.map(|_| 10.0),
+            wall_s: 0.0,
+        };
+        let summary = Summary {
+            scenario: "k".into(),
+            metric: crate::report::MetricSpec {
+                name: "m".into(),
+                better: crate::report::Better::Higher,
+                threshold: 40.0,
+                window: 200,
+            },
+            episodes: 2000,
+            runs: 25,
+            schemes: vec![
+                line("Ind", 40.0, 3.0, Some(1600)),
+                line("NeASh", 54.0, 4.0, Some(800)),
+                line("CoSh", 45.0, 1.0, None),
+            ],
+        };
+        let rows = rows_of("v", &summary);
+        assert_eq!(rows[0].final_gain, 0.0);
+        assert_eq!((rows[1].final_gain, rows[1].final_gain_se), (14.0, 5.0));
+        assert_eq!(rows[1].time_ratio, Some(0.5));
+        assert_eq!(rows[2].time_ratio, None);
+        let md = markdown(&rows, Path::new("a.toml"));
+        assert!(
+            md.contains("| v | NeASh | 54.00 ± 4.00 | +14.00 ± 5.00 | 800 ± 10 | 0.50 |"),
+            "{md}"
+        );
+        assert_eq!(
+            slug(3, "Push: against the bearing!"),
+            "03-push-against-the-bearing"
+        );
+    }
+
+    #[test]
+    fn every_shipped_ablation_names_real_schemes_and_parameters() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") && is_ablation(&path).unwrap() {
+                let a = Ablation::load(&path).unwrap();
+                let base = std::fs::read_to_string(dir.join(&a.base)).unwrap();
+                for v in &a.variants {
+                    let s = Ablation::scenario(&base, v).unwrap();
+                    s.select(&a.schemes).unwrap();
+                }
+                n += 1;
+            }
+        }
+        assert!(n >= 1);
+    }
+}
