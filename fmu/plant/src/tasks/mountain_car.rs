@@ -101,18 +101,15 @@ impl MountainCar {
     /// reached; their CRL gets -1 until both are there, the minimum of the two). The episode
     /// ends when both are at the goal together; the step limit truncates it.
     pub fn step(&mut self, action: [f64; 3], p: &MountainCarParams) -> TaskStep {
-        for i in 0..2 {
-            let f = action[i].clamp(-1.0, 1.0);
-            let (x, v) = (self.pos[i], self.vel[i]);
-            let mut v = (p.damping * (v + p.force * f - p.gravity * (3.0 * x).cos()))
+        for ((x, v), f) in self.pos.iter_mut().zip(&mut self.vel).zip(action) {
+            let f = f.clamp(-1.0, 1.0);
+            *v = (p.damping * (*v + p.force * f - p.gravity * (3.0 * *x).cos()))
                 .clamp(-p.v_max, p.v_max);
-            let mut x = x + v;
-            if x <= p.x_range[0] || x >= p.x_range[1] {
-                x = x.clamp(p.x_range[0], p.x_range[1]);
-                v = 0.0;
+            *x += *v;
+            if *x <= p.x_range[0] || *x >= p.x_range[1] {
+                *x = x.clamp(p.x_range[0], p.x_range[1]);
+                *v = 0.0;
             }
-            self.pos[i] = x;
-            self.vel[i] = v;
         }
         self.steps += 1;
         let at_goal = self.pos.map(|x| x >= p.goal);
