@@ -64,10 +64,51 @@ pub fn write_reports(
     let summary = Summary::from_stats(scenario, metric, episodes, &stats, wall_s);
     write_summary_json(&dir.join(SUMMARY_JSON), &summary)?;
     let md_path = dir.join(SUMMARY_MD);
-    std::fs::write(&md_path, summary_markdown(&summary, paper))
+    let md = summary_markdown(&summary, paper) + "\n" + &end_causes_markdown(records, &summary);
+    std::fs::write(&md_path, md)
         .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md_path.display()))?;
     plot_learning_curves(&dir.join(CURVES_PNG), scenario, metric, &stats)?;
     Ok(summary)
+}
+
+/// How the episodes of each scheme ended: one row per scheme, one column per end cause, in
+/// percent of all its episodes (over every run).
+pub fn end_causes_markdown(records: &[EpisodeRecord], summary: &Summary) -> String {
+    let mut counts: BTreeMap<&str, BTreeMap<&str, usize>> = BTreeMap::new();
+    let mut causes: Vec<&str> = Vec::new();
+    for r in records {
+        *counts
+            .entry(r.scheme.as_str())
+            .or_default()
+            .entry(r.end_cause.as_str())
+            .or_default() += 1;
+        if !causes.contains(&r.end_cause.as_str()) {
+            causes.push(&r.end_cause);
+        }
+    }
+    causes.sort_unstable();
+    let mut out = format!(
+        "End causes (% of all episodes of a scheme)\n\n| Approach | {} |\n|---|{}\n",
+        causes.join(" | "),
+        "---|".repeat(causes.len())
+    );
+    for s in &summary.schemes {
+        let Some(c) = counts.get(s.name.as_str()) else {
+            continue;
+        };
+        let total: usize = c.values().sum();
+        let cells: Vec<String> = causes
+            .iter()
+            .map(|k| {
+                format!(
+                    "{:.1}",
+                    100.0 * *c.get(k).unwrap_or(&0) as f64 / total as f64
+                )
+            })
+            .collect();
+        out.push_str(&format!("| {} | {} |\n", s.name, cells.join(" | ")));
+    }
+    out
 }
 
 /// Re-renders `learning-curves.png` in `dir` from its `episodes.csv`, with the scenario,
@@ -157,6 +198,12 @@ pub(crate) mod tests {
         let md = std::fs::read_to_string(dir.join(SUMMARY_MD)).unwrap();
         assert!(md.contains("| Good |") && md.contains("| Bad |"), "{md}");
         assert!(md.contains("40.16") && md.contains("1631"), "{md}");
+        // Every record ended "pushed": 100 % for both schemes.
+        assert!(md.contains("| Approach | pushed |"), "{md}");
+        assert!(
+            md.contains("| Good | 100.0 |") && md.contains("| Bad | 100.0 |"),
+            "{md}"
+        );
 
         if font {
             let png = dir.join(CURVES_PNG);
