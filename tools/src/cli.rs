@@ -146,7 +146,7 @@ pub struct RunArgs {
 /// Arguments of `naodrl robot`.
 #[derive(Debug, clap::Args)]
 pub struct RobotArgs {
-    /// Robot id (the key naodrl/<id>/...).
+    /// Robot id (the keys naodrl/robot/<id>/...).
     #[arg(long)]
     pub robot: String,
     /// Policy file to run (default: the kicking source alone).
@@ -161,10 +161,15 @@ pub struct RobotArgs {
     /// Watchdog: zero command after this many seconds without fresh state.
     #[arg(long, default_value_t = 0.8)]
     pub timeout: f64,
-    /// Drop states older than this (s, by their utime against this machine's clock); raise
-    /// it when the robot's clock is not synchronised with this one.
+    /// Drop states the robot reports older than this (s, their age_us, measured on the
+    /// robot's own clock; no clocks are compared).
     #[arg(long, default_value_t = 0.8)]
     pub max_state_age: f64,
+    /// While the robot does not see the ball: turn in place at this rate to search (deg/s,
+    /// clamped into the walk's limits) instead of standing still. Those steps are never
+    /// learned from.
+    #[arg(long, allow_hyphen_values = true)]
+    pub search_turn: Option<f64>,
     /// Stop after this many seconds (default: until interrupted).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -180,7 +185,7 @@ pub struct RobotArgs {
     /// Seed of the controller's random draws (exploration while learning).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Publish every Nth step's telemetry on naodrl/<robot>/telemetry.
+    /// Publish every Nth step's telemetry on naodrl/run/<robot>/telemetry.
     #[arg(long, default_value_t = 10)]
     pub telemetry_decimation: u32,
     /// Loopback meeting endpoint instead of tcp/127.0.0.1:7447 (also NAODRL_ZENOH_ENDPOINT).
@@ -227,6 +232,10 @@ pub struct RobotSimArgs {
     /// Injected reordering probability (a reordered message is held back 0.1 s).
     #[arg(long, default_value_t = 0.0)]
     pub reorder: f64,
+    /// Injected clock skew: added to the wall-clock label (utime) of every state, s (e.g. 10
+    /// or -10). Nothing on either side compares it with another clock.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub clock_skew: f64,
     /// Zenoh JSON5 config (default: peer on loopback).
     #[arg(long)]
     pub zenoh_config: Option<PathBuf>,

@@ -215,6 +215,14 @@ impl Controller {
         &self.out
     }
 
+    /// Drops the pending `(s, a)` pair and the traces without an update, and without
+    /// ending the episode: for a caller whose loop was interrupted (the robot lost sight of
+    /// the ball, or the link was down), so that no update bridges the steps it did not act on.
+    pub fn interrupt(&mut self) {
+        self.pending = false;
+        self.sys.clear_traces();
+    }
+
     /// Switches learning (updates, exploration and transfer) on or off.
     pub fn set_learning(&mut self, on: bool) {
         self.learning = on && self.config.scheme != Scheme::SourceOnly;

@@ -178,7 +178,7 @@ mod python_fixture {
         let ev = read_events(LOG).unwrap();
         assert_eq!(ev.len(), 2);
         assert_eq!((ev[0].number, ev[0].timestamp_us), (0, 1000));
-        assert_eq!(ev[0].channel, "naodrl/nao1/cmd/walk");
+        assert_eq!(ev[0].channel, "naodrl/robot/nao1/cmd/walk");
         assert_eq!(WalkCommand::decode(&ev[0].data).unwrap().ttl_ms, 400);
         assert_eq!((ev[1].number, ev[1].timestamp_us), (1, 2000));
         assert_eq!(StepTelemetry::decode(&ev[1].data).unwrap().step, 99);

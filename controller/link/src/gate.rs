@@ -1,13 +1,19 @@
 //! The robot side's command gate: the last valid walk command, and zero when commands stop.
 //!
 //! The robot (or its emulator) feeds every received payload to
-//! [`RobotCommandGate::on_payload`] and asks [`RobotCommandGate::velocity`] once per control
-//! period. The gate holds the robot at zero when no command has come for
-//! [`GateParams::timeout_s`], or when the last command has expired (`utime + ttl_ms < now`).
-//! Commands with NaN or infinite velocities, stale sequence numbers, or that are already
-//! expired are dropped and counted. Time is in us since the Unix epoch.
+//! [`RobotCommandGate::on_payload`] with the time of receipt on its own monotonic clock, and
+//! asks [`RobotCommandGate::velocity`] once per control period. The gate holds the robot at
+//! zero when no command has come for [`GateParams::timeout_s`], or when the last command has
+//! expired: [`WalkCommand::live_for_us`] after its receipt, on the same clock. The bridge's
+//! clock is never consulted, so clock skew between the machines changes nothing.
+//!
+//! Commands with NaN or infinite velocities, stale sequence numbers within the bridge's
+//! session, from a session the bridge already left, or with no time to live left are
+//! dropped and counted. A new bridge session (a restarted bridge), or the bridge's liveliness
+//! token coming back ([`RobotCommandGate::on_bridge_appeared`]), starts afresh.
 
 use crate::lcm::LcmMessage;
+use crate::peer::{PeerOrder, SeqCheck};
 use crate::WalkCommand;
 
 /// Gate parameters.
@@ -33,9 +39,14 @@ pub struct GateStats {
     pub malformed: u64,
     /// Commands with a NaN or infinite velocity.
     pub non_finite: u64,
-    /// Commands whose sequence number was not newer than the last accepted one.
+    /// Commands whose sequence number was not newer than the last accepted one of their
+    /// session.
     pub stale_seq: u64,
-    /// Commands already expired on arrival.
+    /// Commands from a bridge session that was replaced by a newer one.
+    pub stale_session: u64,
+    /// Bridge restarts seen as a new session id.
+    pub bridge_restarts: u64,
+    /// Commands with no time to live left on arrival (`age_us >= ttl_ms`).
     pub expired_on_arrival: u64,
 }
 
@@ -57,6 +68,8 @@ pub enum GateState {
 #[derive(Debug, Clone, Default)]
 pub struct RobotCommandGate {
     params: GateParams,
+    order: PeerOrder,
+    /// The last accepted command and its time of receipt.
     last: Option<(WalkCommand, i64)>,
     stats: GateStats,
 }
@@ -66,6 +79,7 @@ impl RobotCommandGate {
     pub fn new(params: GateParams) -> Self {
         Self {
             params,
+            order: PeerOrder::default(),
             last: None,
             stats: GateStats::default(),
         }
@@ -76,7 +90,14 @@ impl RobotCommandGate {
         self.stats
     }
 
-    /// Handles an encoded command; returns whether it was accepted.
+    /// The bridge's liveliness token (re)appeared: the next command starts afresh, whatever
+    /// its session and sequence number.
+    pub fn on_bridge_appeared(&mut self) {
+        self.order.forget();
+    }
+
+    /// Handles an encoded command received at `now_us` (monotonic); returns whether it was
+    /// accepted.
     pub fn on_payload(&mut self, bytes: &[u8], now_us: i64) -> bool {
         match WalkCommand::decode(bytes) {
             Ok(cmd) => self.on_command(&cmd, now_us),
@@ -87,40 +108,56 @@ impl RobotCommandGate {
         }
     }
 
-    /// Handles a command received at `now_us`; returns whether it was accepted.
+    /// Handles a command received at `now_us` (monotonic); returns whether it was accepted.
     pub fn on_command(&mut self, cmd: &WalkCommand, now_us: i64) -> bool {
         if !cmd.velocity().iter().all(|v| v.is_finite()) {
             self.stats.non_finite += 1;
             return false;
         }
-        if self.last.is_some_and(|(last, _)| cmd.seq <= last.seq) {
-            self.stats.stale_seq += 1;
-            return false;
-        }
-        if cmd.expires_at_us() < now_us {
+        if cmd.live_for_us() == 0 {
             self.stats.expired_on_arrival += 1;
             return false;
+        }
+        match self.order.check(cmd.session, cmd.seq) {
+            SeqCheck::Next => {}
+            SeqCheck::NewSession { restart } => {
+                self.stats.bridge_restarts += u64::from(restart);
+            }
+            SeqCheck::Duplicate | SeqCheck::OutOfOrder => {
+                self.stats.stale_seq += 1;
+                return false;
+            }
+            SeqCheck::StaleSession => {
+                self.stats.stale_session += 1;
+                return false;
+            }
         }
         self.stats.accepted += 1;
         self.last = Some((*cmd, now_us));
         true
     }
 
-    /// The gate's state at `now_us`.
+    /// The gate's state at `now_us` (monotonic).
     pub fn state(&self, now_us: i64) -> GateState {
         match self.last {
             None => GateState::Idle,
             Some((cmd, rx_us)) => {
                 let timeout_us = (self.params.timeout_s * 1e6).round() as i64;
-                if now_us.saturating_sub(rx_us) >= timeout_us {
+                let age = now_us.saturating_sub(rx_us);
+                if age >= timeout_us {
                     GateState::TimedOut
-                } else if cmd.expires_at_us() < now_us {
+                } else if age > cmd.live_for_us() {
                     GateState::Expired
                 } else {
                     GateState::Active
                 }
             }
         }
+    }
+
+    /// The last accepted command and its time of receipt, if any.
+    pub fn last(&self) -> Option<(WalkCommand, i64)> {
+        self.last
     }
 
     /// The velocity to walk at `now_us`: the last command's while it is live, else zero.
@@ -136,13 +173,16 @@ impl RobotCommandGate {
 mod tests {
     use super::*;
 
-    const T0: i64 = 1_700_000_000_000_000;
+    const T0: i64 = 5_000_000;
     const MS: i64 = 1000;
+    const BRIDGE: i64 = 77;
 
-    fn cmd(seq: i64, utime: i64, ttl_ms: i32) -> WalkCommand {
+    fn cmd(seq: i64, age_us: i32, ttl_ms: i32) -> WalkCommand {
         WalkCommand {
-            utime,
+            utime: 0,
             seq,
+            session: BRIDGE,
+            age_us,
             vx: 100.0,
             vy: 10.0,
             vtheta: -5.0,
@@ -155,35 +195,79 @@ mod tests {
         let mut g = RobotCommandGate::new(GateParams { timeout_s: 10.0 });
         assert_eq!(g.velocity(T0), [0.0; 3]);
         assert_eq!(g.state(T0), GateState::Idle);
-        assert!(g.on_command(&cmd(0, T0, 300), T0));
+        assert!(g.on_command(&cmd(1, 0, 300), T0));
         assert_eq!(g.velocity(T0 + 300 * MS), [100.0, 10.0, -5.0]);
-        // utime + ttl < now: expired, 1 us later.
+        // 300 ms after receipt, expired 1 us later.
         assert_eq!(g.velocity(T0 + 300 * MS + 1), [0.0; 3]);
         assert_eq!(g.state(T0 + 300 * MS + 1), GateState::Expired);
     }
 
     #[test]
+    fn the_senders_age_shortens_the_time_to_live_and_its_clock_is_ignored() {
+        let mut g = RobotCommandGate::new(GateParams { timeout_s: 10.0 });
+        // 100 ms old when sent: live for 200 ms after receipt.
+        let mut c = cmd(1, 100_000, 300);
+        // The bridge's wall clock 10 s ahead or behind changes nothing.
+        for utime in [i64::MIN, -10_000_000, 10_000_000_000_000] {
+            c.utime = utime;
+            let mut g2 = RobotCommandGate::new(GateParams { timeout_s: 10.0 });
+            assert!(g2.on_command(&c, T0));
+            assert_eq!(g2.state(T0 + 200 * MS), GateState::Active);
+            assert_eq!(g2.state(T0 + 200 * MS + 1), GateState::Expired);
+        }
+        assert!(g.on_command(&c, T0));
+        // Older than its time to live when sent: refused.
+        assert!(!g.on_command(&cmd(2, 300_000, 300), T0));
+        assert_eq!(g.stats().expired_on_arrival, 1);
+    }
+
+    #[test]
     fn stops_when_commands_stop_coming() {
         let mut g = RobotCommandGate::new(GateParams::default());
-        assert!(g.on_command(&cmd(0, T0, 10_000), T0));
+        assert!(g.on_command(&cmd(1, 0, 10_000), T0));
         assert_eq!(g.state(T0 + 499 * MS), GateState::Active);
         assert_eq!(g.state(T0 + 500 * MS), GateState::TimedOut);
         assert_eq!(g.velocity(T0 + 500 * MS), [0.0; 3]);
         // A new command revives it.
-        assert!(g.on_command(&cmd(1, T0 + 600 * MS, 10_000), T0 + 600 * MS));
+        assert!(g.on_command(&cmd(2, 0, 10_000), T0 + 600 * MS));
         assert_eq!(g.velocity(T0 + 700 * MS), [100.0, 10.0, -5.0]);
+    }
+
+    #[test]
+    fn a_restarted_bridge_is_let_in_at_once_and_its_old_self_is_not() {
+        let mut g = RobotCommandGate::new(GateParams::default());
+        assert!(g.on_command(&cmd(500, 0, 600), T0));
+        // The restarted bridge: a new session, seq 1 again.
+        let mut fresh = cmd(1, 0, 600);
+        fresh.session = BRIDGE + 1;
+        fresh.vx = 42.0;
+        assert!(g.on_command(&fresh, T0 + MS));
+        assert_eq!(g.velocity(T0 + 2 * MS)[0], 42.0);
+        // A delayed command of the old bridge does not take over again.
+        assert!(!g.on_command(&cmd(501, 0, 600), T0 + 3 * MS));
+        let s = g.stats();
+        assert_eq!((s.bridge_restarts, s.stale_session), (1, 1));
+        // A bridge without session ids (0) that restarts is let in when its token returns.
+        let mut g = RobotCommandGate::new(GateParams::default());
+        let mut c = cmd(9, 0, 600);
+        c.session = 0;
+        assert!(g.on_command(&c, T0));
+        c.seq = 1;
+        assert!(!g.on_command(&c, T0));
+        g.on_bridge_appeared();
+        assert!(g.on_command(&c, T0));
     }
 
     #[test]
     fn rejects_nan_stale_sequence_expired_and_malformed() {
         let mut g = RobotCommandGate::new(GateParams::default());
-        assert!(g.on_command(&cmd(5, T0, 1000), T0));
-        let mut nan = cmd(6, T0, 1000);
+        assert!(g.on_command(&cmd(5, 0, 1000), T0));
+        let mut nan = cmd(6, 0, 1000);
         nan.vtheta = f64::NAN;
         assert!(!g.on_command(&nan, T0));
-        assert!(!g.on_command(&cmd(5, T0, 1000), T0));
-        assert!(!g.on_command(&cmd(4, T0, 1000), T0));
-        assert!(!g.on_command(&cmd(7, T0 - 2000 * MS, 1000), T0));
+        assert!(!g.on_command(&cmd(5, 0, 1000), T0));
+        assert!(!g.on_command(&cmd(4, 0, 1000), T0));
+        assert!(!g.on_command(&cmd(7, 0, 0), T0));
         assert!(!g.on_payload(&[0; 12], T0));
         let s = g.stats();
         assert_eq!(
@@ -198,7 +282,7 @@ mod tests {
         );
         // The accepted command still rules.
         assert_eq!(g.velocity(T0 + MS), [100.0, 10.0, -5.0]);
-        let good = cmd(8, T0, 1000).encode().unwrap();
+        let good = cmd(8, 0, 1000).encode().unwrap();
         assert!(g.on_payload(&good, T0));
     }
 }

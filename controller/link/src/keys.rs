@@ -2,15 +2,17 @@
 //!
 //! | key expression                  | payload                              |
 //! |---------------------------------|--------------------------------------|
-//! | `naodrl/<robot>/state`          | [`RobotState`](crate::RobotState)    |
-//! | `naodrl/<robot>/cmd/walk`       | [`WalkCommand`](crate::WalkCommand)  |
-//! | `naodrl/<run>/telemetry`        | [`StepTelemetry`](crate::StepTelemetry) |
-//! | `naodrl/<run>/episode`          | [`EpisodeSummary`](crate::EpisodeSummary) |
-//! | `naodrl/<robot>/alive/bridge`   | liveliness token of the bridge       |
-//! | `naodrl/<robot>/alive/robot`    | liveliness token of the robot side   |
+//! | `naodrl/robot/<robot>/state`        | [`RobotState`](crate::RobotState)    |
+//! | `naodrl/robot/<robot>/cmd/walk`     | [`WalkCommand`](crate::WalkCommand)  |
+//! | `naodrl/robot/<robot>/alive/bridge` | liveliness token of the bridge       |
+//! | `naodrl/robot/<robot>/alive/robot`  | liveliness token of the robot side   |
+//! | `naodrl/run/<run>/telemetry`        | [`StepTelemetry`](crate::StepTelemetry) |
+//! | `naodrl/run/<run>/episode`          | [`EpisodeSummary`](crate::EpisodeSummary) (the runner) |
+//! | `naodrl/run/<run>/controller`       | [`ControllerEpisode`](crate::ControllerEpisode) (the controller FMU) |
 //!
-//! Everything naodrl says lies under [`ALL`] (`naodrl/**`). Ids are one chunk of a key: they
-//! must be non-empty and free of `/`, `*`, `$`, `?`, `#` and whitespace.
+//! Robots and runs have a prefix each, so that a robot and a run of the same name never share
+//! a key. Everything naodrl says lies under [`ALL`] (`naodrl/**`). Ids are one chunk of a key:
+//! they must be non-empty and free of `/`, `*`, `$`, `?`, `#` and whitespace.
 
 use crate::LinkError;
 
@@ -37,34 +39,39 @@ pub fn check_id(id: &str) -> Result<&str, LinkError> {
     }
 }
 
-/// `naodrl/<robot>/state`.
+/// `naodrl/robot/<robot>/state`.
 pub fn state(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/{}/state", check_id(robot)?))
+    Ok(format!("naodrl/robot/{}/state", check_id(robot)?))
 }
 
-/// `naodrl/<robot>/cmd/walk`.
+/// `naodrl/robot/<robot>/cmd/walk`.
 pub fn walk_command(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/{}/cmd/walk", check_id(robot)?))
+    Ok(format!("naodrl/robot/{}/cmd/walk", check_id(robot)?))
 }
 
-/// `naodrl/<run>/telemetry`.
+/// `naodrl/run/<run>/telemetry`.
 pub fn telemetry(run: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/{}/telemetry", check_id(run)?))
+    Ok(format!("naodrl/run/{}/telemetry", check_id(run)?))
 }
 
-/// `naodrl/<run>/episode`.
+/// `naodrl/run/<run>/episode`.
 pub fn episode(run: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/{}/episode", check_id(run)?))
+    Ok(format!("naodrl/run/{}/episode", check_id(run)?))
 }
 
-/// `naodrl/<robot>/alive/bridge`.
+/// `naodrl/run/<run>/controller`.
+pub fn controller_episode(run: &str) -> Result<String, LinkError> {
+    Ok(format!("naodrl/run/{}/controller", check_id(run)?))
+}
+
+/// `naodrl/robot/<robot>/alive/bridge`.
 pub fn alive_bridge(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/{}/alive/bridge", check_id(robot)?))
+    Ok(format!("naodrl/robot/{}/alive/bridge", check_id(robot)?))
 }
 
-/// `naodrl/<robot>/alive/robot`.
+/// `naodrl/robot/<robot>/alive/robot`.
 pub fn alive_robot(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/{}/alive/robot", check_id(robot)?))
+    Ok(format!("naodrl/robot/{}/alive/robot", check_id(robot)?))
 }
 
 #[cfg(test)]
@@ -73,12 +80,16 @@ mod tests {
 
     #[test]
     fn keys_are_built_and_ids_checked() {
-        assert_eq!(state("nao1").unwrap(), "naodrl/nao1/state");
-        assert_eq!(walk_command("nao1").unwrap(), "naodrl/nao1/cmd/walk");
-        assert_eq!(telemetry("r7").unwrap(), "naodrl/r7/telemetry");
-        assert_eq!(episode("r7").unwrap(), "naodrl/r7/episode");
-        assert_eq!(alive_bridge("a").unwrap(), "naodrl/a/alive/bridge");
-        assert_eq!(alive_robot("a").unwrap(), "naodrl/a/alive/robot");
+        assert_eq!(state("nao1").unwrap(), "naodrl/robot/nao1/state");
+        assert_eq!(walk_command("nao1").unwrap(), "naodrl/robot/nao1/cmd/walk");
+        assert_eq!(telemetry("r7").unwrap(), "naodrl/run/r7/telemetry");
+        assert_eq!(episode("r7").unwrap(), "naodrl/run/r7/episode");
+        assert_eq!(
+            controller_episode("r7").unwrap(),
+            "naodrl/run/r7/controller"
+        );
+        assert_eq!(alive_bridge("a").unwrap(), "naodrl/robot/a/alive/bridge");
+        assert_eq!(alive_robot("a").unwrap(), "naodrl/robot/a/alive/robot");
         for bad in ["", "a/b", "a*", "$x", "a b", "q?", "#"] {
             assert!(
                 matches!(state(bad), Err(LinkError::InvalidId { .. })),

@@ -25,6 +25,7 @@
 //!   [`bridge::WalkLimits`], sequence checks, watchdog, [`bridge::BridgeStats`]), and
 //!   [`bridge::Bridge`], its zenoh wiring.
 //! - [`presence::PresenceWatch`]: each side sees the other's liveliness token come and go.
+//! - [`peer::PeerOrder`]: sessions and sequence numbers, so that either side may restart.
 //! - [`gate::RobotCommandGate`]: the robot side stops by itself when commands stop or expire.
 //! - [`impair::Impairer`]: seeded loss, delay, jitter, duplication and reordering for tests.
 //! - [`twist`]: a walk command as a ROS 2 `geometry_msgs/Twist` in CDR.
@@ -71,6 +72,7 @@ pub mod impair;
 pub mod keys;
 pub mod lcm;
 pub mod messages;
+pub mod peer;
 pub mod presence;
 pub mod recorder;
 pub mod rtt;
@@ -83,5 +85,5 @@ mod zenoh_tests;
 
 pub use error::LinkError;
 pub use lcm::{LcmError, LcmMessage};
-pub use messages::{EpisodeSummary, RobotState, StepTelemetry, WalkCommand};
+pub use messages::{ControllerEpisode, EpisodeSummary, RobotState, StepTelemetry, WalkCommand};
 pub use session::{LinkSession, SessionConfig, SessionRole};

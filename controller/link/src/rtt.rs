@@ -103,6 +103,7 @@ pub fn measure_bridge_rtt(n: usize, endpoint: &str) -> Result<RttStats, LinkErro
     let mut state = RobotState {
         robot_id: robot,
         psi: 1000.0,
+        ball_seen: true,
         ..RobotState::default()
     };
     let total = n + WARMUP;

@@ -1,24 +1,30 @@
 //! Opening a zenoh session: the loopback default, or a configuration file.
 //!
-//! The embedded default keeps everything on this machine:
-//! - multicast and gossip scouting off, no listener but the one below;
+//! The embedded default keeps everything on this machine and survives any process leaving:
+//! - every process is a zenoh peer with a listener of its own on `127.0.0.1`; multicast
+//!   scouting is off, so nothing is sent to the network;
 //! - the processes of one machine meet at one endpoint, `tcp/127.0.0.1:7447` by default: the
-//!   first process to start opens a peer session listening there; the next ones find the
-//!   port taken and open client sessions connected to it. A peer routes between its clients
-//!   (two peers connected to a third would not hear each other with gossip off), so every
-//!   process, and any zenoh client connecting to that endpoint (e.g. a Python
-//!   `eclipse-zenoh` session in client mode), hears everything;
+//!   first process listens there ([`SessionRole::Listening`]); the next ones find the port
+//!   taken, listen on a port of their own (`tcp/127.0.0.1:0`) and connect to the meeting
+//!   point ([`SessionRole::Connected`]);
+//! - gossip scouting is on (multihop), so each peer learns the others' listeners through the
+//!   meeting point and connects to them directly: the processes form a full mesh, and when any
+//!   one of them leaves, the first included, the others still hear each other. The connected
+//!   ones keep retrying the meeting point, so a process that takes the port later joins
+//!   everyone;
 //! - the link lease is [`SessionConfig::lease_ms`] (1 s by default instead of zenoh's 10 s,
 //!   keep-alives every quarter lease), so a lost peer, and with it its liveliness tokens, is
 //!   noticed within about a second.
 //!
-//! When the listening process exits, the others lose their meeting point: start the
-//! long-lived process (e.g. the recorder or a `zenohd` router) first, or point everyone at a
-//! router with a configuration file. A JSON5 file ([`SessionConfig::config_file`], the CLI's
-//! `--zenoh-config PATH`) replaces the default entirely and is the only way packets leave the
-//! machine.
+//! The configuration is built through zenoh's own [`zenoh::Config`] (one
+//! [`zenoh::Config::insert_json5`] per key, values serialized by serde_json), not by
+//! formatting a JSON5 document, and the endpoint is checked as a zenoh
+//! [`EndPoint`](zenoh::config::EndPoint) first. A JSON5 file
+//! ([`SessionConfig::config_file`], the CLI's `--zenoh-config PATH`) replaces the default
+//! entirely and is the only way packets leave the machine.
 
 use std::path::PathBuf;
+use std::str::FromStr;
 
 use zenoh::Wait;
 
@@ -26,6 +32,9 @@ use crate::LinkError;
 
 /// The default meeting endpoint of the processes of one machine.
 pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+/// The listener of a process that did not get the meeting endpoint: any free port.
+const OWN_LISTENER: &str = "tcp/127.0.0.1:0";
 
 /// How to open a session.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -48,6 +57,16 @@ impl Default for SessionConfig {
     }
 }
 
+fn insert(
+    config: &mut zenoh::Config,
+    key: &str,
+    value: serde_json::Value,
+) -> Result<(), LinkError> {
+    config
+        .insert_json5(key, &value.to_string())
+        .map_err(|source| LinkError::Config { path: None, source })
+}
+
 impl SessionConfig {
     /// The loopback default on another port (for tests and benches).
     pub fn loopback(port: u16) -> Self {
@@ -57,27 +76,44 @@ impl SessionConfig {
         }
     }
 
-    /// The JSON5 text of the loopback configuration, listening or connecting.
-    pub fn loopback_json5(&self, listen: bool) -> String {
-        let (mode, listen_eps, connect_eps) = if listen {
-            ("peer", format!("[\"{}\"]", self.endpoint), "[]".to_owned())
+    /// The loopback configuration: listening on the meeting endpoint (`meeting_point`), or
+    /// listening on a port of its own and connecting to the meeting endpoint.
+    pub fn loopback_config(&self, meeting_point: bool) -> Result<zenoh::Config, LinkError> {
+        zenoh::config::EndPoint::from_str(&self.endpoint)
+            .map_err(|source| LinkError::Config { path: None, source })?;
+        let (listen, connect): (Vec<&str>, Vec<&str>) = if meeting_point {
+            (vec![&self.endpoint], vec![])
         } else {
-            (
-                "client",
-                "[]".to_owned(),
-                format!("[\"{}\"]", self.endpoint),
-            )
+            (vec![OWN_LISTENER], vec![&self.endpoint])
         };
-        format!(
-            r#"{{
-  mode: "{mode}",
-  listen: {{ endpoints: {listen_eps}, exit_on_failure: true }},
-  connect: {{ endpoints: {connect_eps}, timeout_ms: 2000, exit_on_failure: true }},
-  scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }},
-  transport: {{ link: {{ tx: {{ lease: {lease}, keep_alive: 4 }} }} }},
-}}"#,
-            lease = self.lease_ms
-        )
+        use serde_json::json;
+        let mut c = zenoh::Config::default();
+        insert(&mut c, "mode", json!("peer"))?;
+        insert(&mut c, "listen/endpoints", json!(listen))?;
+        insert(&mut c, "listen/exit_on_failure", json!(true))?;
+        insert(&mut c, "connect/endpoints", json!(connect))?;
+        // Wait up to 2 s for the meeting point at start, then keep retrying it in the
+        // background: whoever holds the port next is joined.
+        insert(&mut c, "connect/timeout_ms", json!(2000))?;
+        insert(&mut c, "connect/exit_on_failure", json!(false))?;
+        insert(
+            &mut c,
+            "connect/retry",
+            json!({ "period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2.0 }),
+        )?;
+        insert(&mut c, "scouting/multicast/enabled", json!(false))?;
+        insert(&mut c, "scouting/gossip/enabled", json!(true))?;
+        insert(&mut c, "scouting/gossip/multihop", json!(true))?;
+        insert(&mut c, "transport/link/tx/lease", json!(self.lease_ms))?;
+        insert(&mut c, "transport/link/tx/keep_alive", json!(4))?;
+        // A full queue drops a `Drop` message at once instead of after 1 ms: the
+        // controller's path never waits on a slow subscriber.
+        insert(
+            &mut c,
+            "transport/link/tx/queue/congestion_control/drop/wait_before_drop",
+            json!(0),
+        )?;
+        Ok(c)
     }
 }
 
@@ -85,9 +121,9 @@ impl SessionConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum SessionRole {
-    /// It listens on the loopback endpoint (it was first).
+    /// It listens on the loopback meeting endpoint (the port was free).
     Listening,
-    /// It connected to the process listening on the loopback endpoint.
+    /// It listens on a port of its own and connected to the meeting endpoint.
     Connected,
     /// It follows a configuration file.
     FromFile,
@@ -108,13 +144,10 @@ impl std::fmt::Debug for LinkSession {
     }
 }
 
-fn parse(json5: &str) -> Result<zenoh::Config, LinkError> {
-    zenoh::Config::from_json5(json5).map_err(|source| LinkError::Config { path: None, source })
-}
-
 impl LinkSession {
     /// Opens a session: from the configuration file if one is given; otherwise listening on
-    /// the loopback endpoint, or, if that port is taken, connecting to it.
+    /// the loopback meeting endpoint, or, if that port is taken, listening on a port of its
+    /// own and connecting to it.
     pub fn open(cfg: &SessionConfig) -> Result<Self, LinkError> {
         if let Some(path) = &cfg.config_file {
             let config = zenoh::Config::from_file(path).map_err(|source| LinkError::Config {
@@ -129,13 +162,13 @@ impl LinkSession {
                 role: SessionRole::FromFile,
             });
         }
-        match zenoh::open(parse(&cfg.loopback_json5(true))?).wait() {
+        match zenoh::open(cfg.loopback_config(true)?).wait() {
             Ok(session) => Ok(Self {
                 session,
                 role: SessionRole::Listening,
             }),
             Err(listen_err) => {
-                let session = zenoh::open(parse(&cfg.loopback_json5(false))?)
+                let session = zenoh::open(cfg.loopback_config(false)?)
                     .wait()
                     .map_err(|e| LinkError::Zenoh {
                         what: format!(

@@ -1,14 +1,18 @@
-//! Telemetry of a learning run: step samples on `naodrl/<run>/telemetry` and episode
-//! summaries on `naodrl/<run>/episode`.
+//! Telemetry of a learning run: step samples on `naodrl/run/<run>/telemetry`, the runner's
+//! episode summaries on `naodrl/run/<run>/episode` and the controller FMU's on
+//! `naodrl/run/<run>/controller`.
 //!
-//! Steps are decimated (every Nth step is published) and sent with congestion control
-//! `Drop`, so a slow listener never slows learning down. Episode summaries are rare and sent
-//! with `Block`, so none is lost while the link is up.
+//! Everything is sent with congestion control `Drop`: a publication sits on the
+//! controller's path (`fmi2DoStep`, the runner's loop, the bridge's callback), and a slow or
+//! stalled subscriber must never stall it. Under congestion a message is lost rather than
+//! late; episode summaries go at a higher priority than the decimated steps.
 
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
-use crate::{keys, EpisodeSummary, LcmMessage, LinkError, LinkSession, StepTelemetry};
+use crate::{
+    keys, ControllerEpisode, EpisodeSummary, LcmMessage, LinkError, LinkSession, StepTelemetry,
+};
 
 /// Publishes one run's telemetry.
 pub struct TelemetryPublisher {
@@ -20,6 +24,7 @@ pub struct TelemetryPublisher {
     published: u64,
     steps: zenoh::pubsub::Publisher<'static>,
     episodes: zenoh::pubsub::Publisher<'static>,
+    controller_episodes: zenoh::pubsub::Publisher<'static>,
 }
 
 impl std::fmt::Debug for TelemetryPublisher {
@@ -47,10 +52,19 @@ impl TelemetryPublisher {
             .map_err(LinkError::zenoh(format!("declare publisher {step_key}")))?;
         let episodes = s
             .declare_publisher(episode_key.clone())
-            .congestion_control(CongestionControl::Block)
+            .congestion_control(CongestionControl::Drop)
             .priority(Priority::Data)
             .wait()
             .map_err(LinkError::zenoh(format!("declare publisher {episode_key}")))?;
+        let controller_key = keys::controller_episode(run)?;
+        let controller_episodes = s
+            .declare_publisher(controller_key.clone())
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::Data)
+            .wait()
+            .map_err(LinkError::zenoh(format!(
+                "declare publisher {controller_key}"
+            )))?;
         Ok(Self {
             run: run.to_owned(),
             decimation: u64::from(decimation.max(1)),
@@ -59,6 +73,7 @@ impl TelemetryPublisher {
             published: 0,
             steps,
             episodes,
+            controller_episodes,
         })
     }
 
@@ -83,6 +98,15 @@ impl TelemetryPublisher {
             .map_err(LinkError::zenoh("put step telemetry"))?;
         self.published += 1;
         Ok(true)
+    }
+
+    /// Publishes the controller's view of an episode's end.
+    pub fn controller_episode(&self, msg: &ControllerEpisode) -> Result<(), LinkError> {
+        let bytes = msg.encode()?;
+        self.controller_episodes
+            .put(bytes)
+            .wait()
+            .map_err(LinkError::zenoh("put controller episode"))
     }
 
     /// Publishes an episode summary.

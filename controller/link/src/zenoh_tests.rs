@@ -65,6 +65,78 @@ fn first_listens_others_connect_and_all_hear_each_other() {
 }
 
 #[test]
+fn the_others_stay_meshed_when_the_first_leaves() {
+    let cfg = SessionConfig::loopback(27448);
+    let first = LinkSession::open(&cfg).unwrap();
+    let b = LinkSession::open(&cfg).unwrap();
+    let c = LinkSession::open(&cfg).unwrap();
+    assert_eq!(first.role(), SessionRole::Listening);
+    let (_sc, rc) = subscribe(&c, keys::ALL);
+    // Gossip: b and c learn each other's own listeners through the first and connect.
+    std::thread::sleep(Duration::from_millis(1000));
+    first.close().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    b.session()
+        .put("naodrl/robot/x/state", vec![9u8])
+        .wait()
+        .unwrap();
+    assert_eq!(
+        rc.recv_timeout(WAIT).unwrap(),
+        ("naodrl/robot/x/state".into(), vec![9])
+    );
+    // A newcomer takes the free meeting point, and the two that stayed join it.
+    let d = LinkSession::open(&cfg).unwrap();
+    assert_eq!(d.role(), SessionRole::Listening);
+    let (_sd, rd) = subscribe(&d, keys::ALL);
+    std::thread::sleep(Duration::from_millis(1500));
+    c.session()
+        .put("naodrl/robot/x/state", vec![10u8])
+        .wait()
+        .unwrap();
+    assert_eq!(
+        rd.recv_timeout(WAIT).unwrap(),
+        ("naodrl/robot/x/state".into(), vec![10])
+    );
+}
+
+#[test]
+fn endpoints_are_checked_and_never_break_the_configuration() {
+    for bad in ["nonsense", "", "tcp"] {
+        let cfg = SessionConfig {
+            endpoint: bad.into(),
+            ..SessionConfig::default()
+        };
+        assert!(
+            matches!(
+                cfg.loopback_config(true),
+                Err(LinkError::Config { path: None, .. })
+            ),
+            "{bad:?}"
+        );
+    }
+    // A quote in an endpoint stays inside its string: the configuration holds exactly it,
+    // not a second endpoint smuggled in.
+    let tricky = r#"tcp/127.0.0.1:7447"], connect: ["tcp/10.0.0.1:1"#;
+    let cfg = SessionConfig {
+        endpoint: tricky.into(),
+        ..SessionConfig::default()
+    };
+    if let Ok(c) = cfg.loopback_config(false) {
+        let connect = c.get_json("connect/endpoints").unwrap();
+        let eps: Vec<String> = serde_json::from_str(&connect).unwrap();
+        assert_eq!(eps.len(), 1);
+    }
+    let c = SessionConfig::loopback(17001)
+        .loopback_config(false)
+        .unwrap();
+    assert_eq!(
+        c.get_json("connect/endpoints").unwrap(),
+        r#"["tcp/127.0.0.1:17001"]"#
+    );
+    assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
+}
+
+#[test]
 fn bridge_answers_states_and_announces_itself() {
     let cfg = SessionConfig::loopback(27451);
     let robot_side = LinkSession::open(&cfg).unwrap();
@@ -102,6 +174,7 @@ fn bridge_answers_states_and_announces_itself() {
         rho: 500.0,
         gamma: 20.0,
         psi: 1000.0,
+        ball_seen: true,
         ..RobotState::default()
     };
     let key = keys::state("nao").unwrap();
@@ -111,7 +184,7 @@ fn bridge_answers_states_and_announces_itself() {
         .wait()
         .unwrap();
     let (k, bytes) = cmds.recv_timeout(WAIT).unwrap();
-    assert_eq!(k, "naodrl/nao/cmd/walk");
+    assert_eq!(k, "naodrl/robot/nao/cmd/walk");
     let cmd = WalkCommand::decode(&bytes).unwrap();
     assert_eq!(cmd.velocity(), [100.0, 0.0, 20.0]);
     let (_, tw) = twists.recv_timeout(WAIT).unwrap();
@@ -163,6 +236,7 @@ fn bridge_watchdog_commands_zero_over_zenoh() {
             utime: now_us(),
             seq,
             robot_id: "w".into(),
+            ball_seen: true,
             ..RobotState::default()
         };
         let t0 = std::time::Instant::now();
@@ -232,14 +306,14 @@ fn recorder_writes_an_lcm_log_of_the_telemetry() {
     // Steps go at a lower priority than episodes, so the episode may overtake them.
     let (step_events, episode_events): (Vec<_>, Vec<_>) = events
         .iter()
-        .partition(|e| e.channel == "naodrl/r1/telemetry");
+        .partition(|e| e.channel == "naodrl/run/r1/telemetry");
     let steps: Vec<i64> = step_events
         .iter()
         .map(|e| StepTelemetry::decode(&e.data).unwrap().step)
         .collect();
     assert_eq!(steps, [0, 3, 6]);
     assert_eq!(episode_events.len(), 1);
-    assert_eq!(episode_events[0].channel, "naodrl/r1/episode");
+    assert_eq!(episode_events[0].channel, "naodrl/run/r1/episode");
     assert_eq!(
         EpisodeSummary::decode(&episode_events[0].data).unwrap(),
         summary

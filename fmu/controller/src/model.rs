@@ -9,7 +9,7 @@ use fmi2::{
 };
 
 use crate::params::{parse_scheme, Params, Task};
-use crate::telemetry::Telemetry;
+use crate::telemetry::{StepInfo, Tally, Telemetry};
 use crate::vr::*;
 
 /// The `DrlController` FMU model.
@@ -93,9 +93,12 @@ fn read_params(v: &Values) -> Result<Params, String> {
 }
 
 impl ControllerModel {
-    /// The model the parameters in `v` describe; `with_policy` loads `policy_in` (a restored
-    /// FMU state brings its own weights).
-    fn build(v: &Values, with_policy: bool) -> Result<Self, String> {
+    /// The controller the parameters in `v` describe, and the policy file to write at the
+    /// end; `with_policy` loads `policy_in` (a restored FMU state brings its own weights).
+    fn build_controller(
+        v: &Values,
+        with_policy: bool,
+    ) -> Result<(Controller, Option<PathBuf>), String> {
         let params = read_params(v)?;
         let config = params.controller_config()?;
         let mut controller =
@@ -106,20 +109,33 @@ impl ControllerModel {
                 .map_err(|e| format!("policy_in {}: {e}", path.display()))?;
         }
         controller.set_learning(params.learning);
-        let telemetry = if v.boolean(TELEMETRY) {
-            let run = v.string(RUN_ID);
-            let decimation = v.integer(TELEMETRY_DECIMATION).max(1) as u32;
-            let config =
-                (!v.string(ZENOH_CONFIG).is_empty()).then(|| PathBuf::from(v.string(ZENOH_CONFIG)));
-            Some(Telemetry::open(run, v.string(SCHEME), decimation, config)?)
-        } else {
-            None
-        };
-        Ok(ControllerModel {
-            controller,
-            policy_out: params.policy_out,
-            telemetry,
-        })
+        Ok((controller, params.policy_out))
+    }
+
+    /// The telemetry session, if the `telemetry` parameter asks for one: opened once per
+    /// instance (at initialization, or at a restore into an instance that had no model).
+    fn open_telemetry(v: &Values) -> Result<Option<Telemetry>, String> {
+        if !v.boolean(TELEMETRY) {
+            return Ok(None);
+        }
+        let run = v.string(RUN_ID);
+        let decimation = v.integer(TELEMETRY_DECIMATION).max(1) as u32;
+        let config =
+            (!v.string(ZENOH_CONFIG).is_empty()).then(|| PathBuf::from(v.string(ZENOH_CONFIG)));
+        Telemetry::open(run, v.string(SCHEME), decimation, config).map(Some)
+    }
+
+    /// Splits an FMU state into the controller's snapshot and the telemetry tally.
+    fn split_state(bytes: &[u8]) -> Result<(&[u8], Tally), String> {
+        let at = bytes
+            .len()
+            .checked_sub(16)
+            .ok_or_else(|| format!("FMU state: {} bytes, too short", bytes.len()))?;
+        let (snapshot, tally) = bytes.split_at(at);
+        Ok((
+            snapshot,
+            Tally::from_bytes(tally.try_into().expect("16 bytes")),
+        ))
     }
 
     fn write_outputs(&self, v: &mut Values, action: [f64; 3]) {
@@ -256,7 +272,7 @@ impl Model for ControllerModel {
             Variable::string("run_id", RUN_ID.0)
                 .parameter()
                 .start("DrlController")
-                .description("run id of the keys naodrl/<run_id>/telemetry and /episode"),
+                .description("run id of the keys naodrl/run/<run_id>/telemetry and /controller"),
             Variable::string("zenoh_config", ZENOH_CONFIG.0)
                 .parameter()
                 .description("zenoh JSON5 config file (empty: peer on loopback, tcp/127.0.0.1:7447)"),
@@ -287,7 +303,12 @@ impl Model for ControllerModel {
     }
 
     fn new(values: &mut Values, _env: &Environment) -> Result<Self, String> {
-        let model = ControllerModel::build(values, true)?;
+        let (controller, policy_out) = ControllerModel::build_controller(values, true)?;
+        let model = ControllerModel {
+            controller,
+            policy_out,
+            telemetry: ControllerModel::open_telemetry(values)?,
+        };
         model.write_outputs(values, [0.0; 3]);
         Ok(model)
     }
@@ -299,21 +320,24 @@ impl Model for ControllerModel {
         let done = v.boolean(DONE);
         // Non-finite inputs cannot arrive through the glue (it refuses NaN at fmi2SetReal);
         // the controller still guards itself and counts a rejection in `rejected`.
+        // Epsilon and beta of this step: a done step moves them on to the next episode's.
+        let (epsilon, beta) = (self.controller.epsilon(), self.controller.beta());
+        let episode = self.controller.episode();
         let a = self.controller.step(&obs, &rewards[..n], done);
         let mut action = [0.0; 3];
         action[..a.len()].copy_from_slice(a);
         if let Some(t) = self.telemetry.as_mut() {
-            let episode = self.controller.episode() - u64::from(done);
-            let (epsilon, beta) = (self.controller.epsilon(), self.controller.beta());
-            t.step(
+            t.step(&StepInfo {
                 episode,
-                &obs,
-                &action[..n],
-                &rewards[..n],
+                obs: &obs,
+                action: &action[..n],
+                rewards: &rewards[..n],
                 done,
                 epsilon,
                 beta,
-            );
+                updates: self.controller.updates(),
+                rejected: self.controller.rejected_steps(),
+            });
         }
         self.write_outputs(v, action);
         Ok(())
@@ -332,15 +356,47 @@ impl Model for ControllerModel {
     const CAN_SAVE: bool = true;
 
     fn save(&self) -> Result<Vec<u8>, String> {
-        Ok(self.controller.snapshot())
+        let tally = self
+            .telemetry
+            .as_ref()
+            .map(Telemetry::tally)
+            .unwrap_or_default();
+        let mut bytes = self.controller.snapshot();
+        bytes.extend_from_slice(&tally.to_bytes());
+        Ok(bytes)
     }
 
     fn load(values: &Values, _env: &Environment, bytes: &[u8]) -> Result<Self, String> {
-        let mut model = ControllerModel::build(values, false)?;
-        model
-            .controller
-            .restore(bytes)
+        let (snapshot, tally) = ControllerModel::split_state(bytes)?;
+        let (mut controller, policy_out) = ControllerModel::build_controller(values, false)?;
+        controller
+            .restore(snapshot)
             .map_err(|e| format!("FMU state: {e}"))?;
-        Ok(model)
+        let mut telemetry = ControllerModel::open_telemetry(values)?;
+        if let Some(t) = telemetry.as_mut() {
+            t.restore(tally);
+        }
+        Ok(ControllerModel {
+            controller,
+            policy_out,
+            telemetry,
+        })
+    }
+
+    /// Restores the controller and the episode's tally, and keeps the telemetry session:
+    /// it is the instance's, not part of its state, and a second one must not be opened
+    /// while the first lives.
+    fn restore(&mut self, values: &Values, _env: &Environment, bytes: &[u8]) -> Result<(), String> {
+        let (snapshot, tally) = ControllerModel::split_state(bytes)?;
+        let (mut controller, policy_out) = ControllerModel::build_controller(values, false)?;
+        controller
+            .restore(snapshot)
+            .map_err(|e| format!("FMU state: {e}"))?;
+        self.controller = controller;
+        self.policy_out = policy_out;
+        if let Some(t) = self.telemetry.as_mut() {
+            t.restore(tally);
+        }
+        Ok(())
     }
 }

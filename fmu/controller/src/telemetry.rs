@@ -1,23 +1,83 @@
-//! Optional zenoh telemetry of the controller FMU: per-step telemetry (decimated) and a
-//! per-episode summary, on `naodrl/<run_id>/telemetry` and `naodrl/<run_id>/episode`, over the
-//! link crate's loopback default (or the JSON5 file of `zenoh_config`). Off by default: an
-//! FMU that opens sockets unasked would surprise a simulation engineer.
+//! Optional zenoh telemetry of the controller FMU: per-step telemetry (decimated) on
+//! `naodrl/run/<run_id>/telemetry` and, at each episode's end, what the controller knows of
+//! it ([`ControllerEpisode`]: return, steps, epsilon, beta, updates, rejected) on
+//! `naodrl/run/<run_id>/controller`, over the link crate's loopback default (or the JSON5
+//! file of `zenoh_config`). Goals and end causes are the plant's: the runner publishes those.
+//!
+//! Off by default: an FMU that opens sockets unasked would surprise a simulation engineer.
+//! The session belongs to the instance, not to its FMU state: `fmi2SetFMUstate` keeps it
+//! and restores only the episode's tally ([`Tally`]). Every publication is best effort and
+//! never blocks (congestion control `Drop`).
 
 use std::path::PathBuf;
 
 use link::bridge::now_us;
 use link::telemetry::TelemetryPublisher;
-use link::{EpisodeSummary, LinkSession, SessionConfig, StepTelemetry};
+use link::{ControllerEpisode, LinkSession, SessionConfig, StepTelemetry};
 
-/// The open session and what an episode has gathered so far.
+/// What the current episode has gathered so far: part of the FMU state, so that a restored
+/// state publishes the episode it belongs to.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Tally {
+    /// Steps of the episode so far.
+    pub steps: i64,
+    /// Sum over those steps of the agents' mean reward.
+    pub ret: f64,
+}
+
+impl Tally {
+    /// Its bytes, appended to the controller's snapshot (16, little-endian).
+    pub fn to_bytes(self) -> [u8; 16] {
+        let mut b = [0; 16];
+        b[..8].copy_from_slice(&self.steps.to_le_bytes());
+        b[8..].copy_from_slice(&self.ret.to_le_bytes());
+        b
+    }
+
+    /// Reads [`Tally::to_bytes`].
+    pub fn from_bytes(b: [u8; 16]) -> Tally {
+        let (steps, ret) = b.split_at(8);
+        Tally {
+            steps: i64::from_le_bytes(steps.try_into().expect("8 bytes")),
+            ret: f64::from_le_bytes(ret.try_into().expect("8 bytes")),
+        }
+    }
+}
+
+/// What the controller knows when it publishes a step.
+pub struct StepInfo<'a> {
+    /// Episode of the step (the one that a `done` step ends).
+    pub episode: u64,
+    /// Observation.
+    pub obs: &'a [f64],
+    /// Action taken.
+    pub action: &'a [f64],
+    /// Rewards, one per agent.
+    pub rewards: &'a [f64],
+    /// The step ended the episode.
+    pub done: bool,
+    /// Exploration probability.
+    pub epsilon: f64,
+    /// Transfer probability.
+    pub beta: f64,
+    /// SARSA(lambda) updates so far.
+    pub updates: u64,
+    /// Rejected steps so far.
+    pub rejected: u64,
+}
+
+/// The open session and the current episode's tally.
 pub struct Telemetry {
     // Declared first so it drops first: the publishers before the session they live on.
     publisher: TelemetryPublisher,
     _session: LinkSession,
     run: String,
     scheme: String,
-    step: i64,
-    ret: f64,
+    tally: Tally,
+}
+
+fn saturating_i64(x: u64) -> i64 {
+    i64::try_from(x).unwrap_or(i64::MAX)
 }
 
 impl Telemetry {
@@ -43,57 +103,65 @@ impl Telemetry {
             _session: session,
             run: run.to_owned(),
             scheme: scheme.to_owned(),
-            step: 0,
-            ret: 0.0,
+            tally: Tally::default(),
         })
     }
 
-    /// Publishes one step, and the episode summary when it ended. Publishing is best effort:
-    /// a network problem must not stop a simulation.
-    #[allow(clippy::too_many_arguments)]
-    pub fn step(
-        &mut self,
-        episode: u64,
-        obs: &[f64],
-        action: &[f64],
-        rewards: &[f64],
-        done: bool,
-        epsilon: f64,
-        beta: f64,
-    ) {
+    /// The current episode's tally.
+    pub fn tally(&self) -> Tally {
+        self.tally
+    }
+
+    /// Continues from a restored FMU state's tally.
+    pub fn restore(&mut self, tally: Tally) {
+        self.tally = tally;
+    }
+
+    /// Publishes one step, and the controller's episode message when it ended. Publishing
+    /// is best effort: a network problem must not stop a simulation.
+    pub fn step(&mut self, s: &StepInfo<'_>) {
         let utime = now_us();
         let _ = self.publisher.step(&StepTelemetry {
             utime,
-            episode: episode as i64,
-            step: self.step,
+            episode: saturating_i64(s.episode),
+            step: self.tally.steps,
             scheme: self.scheme.clone(),
-            state: obs.to_vec(),
-            action: action.to_vec(),
-            reward: rewards.to_vec(),
-            epsilon,
-            beta,
+            state: s.obs.to_vec(),
+            action: s.action.to_vec(),
+            reward: s.rewards.to_vec(),
+            epsilon: s.epsilon,
+            beta: s.beta,
         });
-        self.step += 1;
-        self.ret += rewards.iter().sum::<f64>() / rewards.len().max(1) as f64;
-        if done {
-            let _ = self.publisher.episode(&EpisodeSummary {
+        self.tally.steps += 1;
+        self.tally.ret += s.rewards.iter().sum::<f64>() / s.rewards.len().max(1) as f64;
+        if s.done {
+            let _ = self.publisher.controller_episode(&ControllerEpisode {
                 utime,
                 run: self.run.clone(),
                 scheme: self.scheme.clone(),
-                run_index: 0,
-                episode: episode as i64,
-                steps: self.step as i32,
-                ret: self.ret,
-                end_cause: "done".into(),
-                goal: false,
-                speed_pct: f64::NAN,
-                fault_pct: f64::NAN,
-                fitness: f64::NAN,
-                epsilon,
-                beta,
+                episode: saturating_i64(s.episode),
+                steps: self.tally.steps,
+                ret: self.tally.ret,
+                epsilon: s.epsilon,
+                beta: s.beta,
+                updates: saturating_i64(s.updates),
+                rejected: saturating_i64(s.rejected),
             });
-            self.step = 0;
-            self.ret = 0.0;
+            self.tally = Tally::default();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tally_round_trips_through_its_bytes() {
+        let t = Tally {
+            steps: 41,
+            ret: -12.75,
+        };
+        assert_eq!(Tally::from_bytes(t.to_bytes()), t);
     }
 }

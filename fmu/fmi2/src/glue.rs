@@ -396,9 +396,20 @@ impl<M: Model> Component<M> {
         if let Some(s) = self.no_state(call) {
             return s;
         }
-        let model = self.guarded(|c| match &snap.model {
-            Some(bytes) => M::load(&snap.values, &c.env(), bytes).map(Some),
-            None => Ok(None),
+        // A live model is restored in place (it may keep what is not part of its state);
+        // otherwise one is built from the bytes. A failed restore leaves the old model.
+        let model = self.guarded(|c| match (&snap.model, c.model.take()) {
+            (Some(bytes), Some(mut m)) => {
+                let env = c.env();
+                let restored = m.restore(&snap.values, &env, bytes);
+                c.model = Some(m);
+                restored.map(|()| c.model.take())
+            }
+            (Some(bytes), None) => M::load(&snap.values, &c.env(), bytes).map(Some),
+            (None, m) => {
+                c.model = m;
+                Ok(None)
+            }
         });
         match model {
             Ok(model) => {

@@ -98,6 +98,15 @@ pub trait Model: Sized + Send + 'static {
     fn load(_values: &Values, _env: &Environment, _bytes: &[u8]) -> Result<Self, String> {
         Err("loading a model state is not supported by this model".into())
     }
+
+    /// Restores [`Model::save`]'s bytes into this live model (`fmi2SetFMUstate` on an
+    /// instance that has one). The default rebuilds it with [`Model::load`]; a model that
+    /// holds something that is not part of its state (a network session) keeps it. On
+    /// error the model must be left as it was.
+    fn restore(&mut self, values: &Values, env: &Environment, bytes: &[u8]) -> Result<(), String> {
+        *self = Self::load(values, env, bytes)?;
+        Ok(())
+    }
 }
 
 /// Receives the glue's log messages (the C logger for an exported FMU, a buffer natively).

@@ -3,7 +3,7 @@
 use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
-use link::bridge::{Bridge, BridgeConfig, BridgeParams};
+use link::bridge::{BallLost, Bridge, BridgeConfig, BridgeParams};
 use link::keys;
 use link::presence::PresenceWatch;
 use link::telemetry::TelemetryPublisher;
@@ -29,10 +29,16 @@ pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
             args.max_state_age
         );
     }
+    let ball_lost = match args.search_turn {
+        None => BallLost::Stop,
+        Some(vtheta) if vtheta.is_finite() => BallLost::Turn { vtheta },
+        Some(v) => anyhow::bail!("--search-turn must be a number of deg/s, got {v}"),
+    };
     let params = BridgeParams {
         watchdog_s: args.timeout,
         max_state_age_s: args.max_state_age,
         limits: limits_of(controller.config()),
+        ball_lost,
         ..BridgeParams::default()
     };
     let scheme = scheme_name(controller.config().scheme);

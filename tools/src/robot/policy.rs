@@ -27,6 +27,9 @@ pub struct PolicyCounters {
     pub missed_terminals: u64,
     /// Telemetry publications that failed.
     pub telemetry_errors: u64,
+    /// Interruptions (ball out of sight, link down, robot restarted): the pending step was
+    /// dropped, so no update bridges them.
+    pub interruptions: u64,
 }
 
 /// The controller and its bookkeeping, shared between the bridge (which calls it) and the
@@ -101,6 +104,18 @@ impl Online {
     }
 }
 
+impl Online {
+    /// The loop was interrupted: no update may connect the last step with the next one, and
+    /// the episode bookkeeping starts again (a restarted robot counts its episodes anew).
+    pub fn interrupt(&mut self) {
+        if self.last.is_some() {
+            self.counters.interruptions += 1;
+        }
+        self.controller.interrupt();
+        self.last = None;
+    }
+}
+
 /// A handle on the shared [`Online`], given to the bridge as its policy.
 #[derive(Clone)]
 pub struct SharedPolicy(pub Arc<Mutex<Online>>);
@@ -115,6 +130,10 @@ impl SharedPolicy {
 impl CommandPolicy for SharedPolicy {
     fn command(&mut self, state: &RobotState) -> [f64; 3] {
         self.lock().command(state)
+    }
+
+    fn interrupt(&mut self) {
+        self.lock().interrupt();
     }
 }
 
@@ -226,5 +245,26 @@ mod tests {
         assert_eq!(online.controller().episode(), 2);
         let c = online.counters();
         assert_eq!((c.missed_terminals, c.terminals, c.steps), (1, 1, 5));
+    }
+
+    #[test]
+    fn an_interruption_makes_no_update_across_it() {
+        let c = load_controller(None, true, 3).unwrap();
+        let mut online = Online::new(c, None);
+        online.command(&state(0, false, 0.0));
+        online.command(&state(0, false, -1.0));
+        let updates = online.controller().updates();
+        assert_eq!(updates, 1);
+        // The ball went out of sight: the next step starts a new pending pair, no update.
+        online.interrupt();
+        online.command(&state(0, false, -1.0));
+        assert_eq!(online.controller().updates(), updates);
+        online.command(&state(0, false, -1.0));
+        assert_eq!(online.controller().updates(), updates + 1);
+        // A restarted robot counts its episodes from 0 again: no missed terminal for that.
+        online.interrupt();
+        online.command(&state(0, false, 0.0));
+        let c = online.counters();
+        assert_eq!((c.interruptions, c.missed_terminals, c.steps), (2, 0, 5));
     }
 }

@@ -7,18 +7,24 @@
 //!   `--timeout` with whatever the gate says then (zero). Until the first command ever
 //!   arrives the state is only re-sent, so the episodes do not start before a controller is
 //!   there;
-//! - `--realtime`: one period every 0.2 s of wall clock.
+//! - `--realtime`: one period every 0.2 s of the monotonic clock.
+//!
+//! Each start is a new session (a random id in every state, seq again at 1), so that the
+//! bridge lets a restarted robot in at once. Every timer runs on the monotonic clock
+//! (`link::bridge::mono_us`); the wall clock only labels the states, and `--clock-skew`
+//! shifts that label to show that nothing depends on it.
 
 use std::sync::mpsc;
 use std::time::Duration;
 
-use link::bridge::now_us;
+use link::bridge::{mono_us, now_us};
 use link::gate::{GateParams, GateState, RobotCommandGate};
 use link::impair::{ImpairParams, Impairer};
 use link::presence::PresenceWatch;
-use link::{keys, LcmMessage, RobotState, WalkCommand};
+use link::{keys, LcmMessage, RobotState};
 use nao_plant::{EpisodeMetrics, Plant, PlantConfig, TaskConfig, WorldView};
 use zenoh::qos::{CongestionControl, Priority};
+use zenoh::sample::SampleKind;
 use zenoh::Wait;
 
 use super::{open_session, write_json, StopCause, Stopper};
@@ -47,28 +53,37 @@ pub struct SimCounters {
     pub states_sent: u64,
 }
 
-/// The robot: plant, gate and counters, stepped by the caller's clock (us since the epoch).
+/// The robot: plant, gate and counters, stepped by the caller's monotonic clock (us).
 pub struct Emulator {
     robot: String,
+    session: i64,
+    /// Added to the wall clock of the `utime` labels, us (`--clock-skew`).
+    clock_skew_us: i64,
     plant: Plant,
     gate: RobotCommandGate,
-    last_command: Option<WalkCommand>,
     seq: i64,
     counters: SimCounters,
     episodes: Vec<EpisodeMetrics>,
 }
 
 impl Emulator {
-    /// A robot `robot` around `plant` whose gate times out after `timeout_s`.
-    pub fn new(robot: &str, plant: Plant, timeout_s: f64) -> anyhow::Result<Self> {
+    /// A robot `robot` around `plant` whose gate times out after `timeout_s`, with a fresh
+    /// session id; its states' wall-clock labels are shifted by `clock_skew_us`.
+    pub fn new(
+        robot: &str,
+        plant: Plant,
+        timeout_s: f64,
+        clock_skew_us: i64,
+    ) -> anyhow::Result<Self> {
         if !matches!(plant.world(), WorldView::Soccer { .. }) {
             anyhow::bail!("robot-sim emulates a walking robot: kicking or dribbling");
         }
         Ok(Self {
             robot: robot.to_owned(),
+            session: link::peer::new_session_id(),
+            clock_skew_us,
             plant,
             gate: RobotCommandGate::new(GateParams { timeout_s }),
-            last_command: None,
             seq: 0,
             counters: SimCounters::default(),
             episodes: Vec::new(),
@@ -77,19 +92,22 @@ impl Emulator {
 
     /// Offers a received command payload to the gate; true if accepted (a fresh command).
     pub fn on_command(&mut self, bytes: &[u8], now_us: i64) -> bool {
-        let Ok(cmd) = WalkCommand::decode(bytes) else {
-            return self.gate.on_payload(bytes, now_us);
-        };
-        let accepted = self.gate.on_command(&cmd, now_us);
-        if accepted {
-            self.last_command = Some(cmd);
-        }
-        accepted
+        self.gate.on_payload(bytes, now_us)
+    }
+
+    /// The bridge's liveliness token (re)appeared: its next command starts afresh.
+    pub fn on_bridge_appeared(&mut self) {
+        self.gate.on_bridge_appeared();
+    }
+
+    /// This robot's session id.
+    pub fn session(&self) -> i64 {
+        self.session
     }
 
     /// Whether a command was ever accepted.
     pub fn has_commands(&self) -> bool {
-        self.last_command.is_some()
+        self.gate.last().is_some()
     }
 
     /// Advances one control period with what the gate passes at `now_us`; returns whether an
@@ -101,8 +119,9 @@ impl Emulator {
                 self.counters.applied_commands += 1;
                 // Checked apart from the gate: a command past its expiry must never walk.
                 if self
-                    .last_command
-                    .is_some_and(|c| c.expires_at_us() < now_us)
+                    .gate
+                    .last()
+                    .is_some_and(|(c, rx)| rx.saturating_add(c.live_for_us()) < now_us)
                 {
                     self.counters.expired_applied += 1;
                 }
@@ -122,8 +141,9 @@ impl Emulator {
         out.done
     }
 
-    /// The state to publish now (a new sequence number each call).
-    pub fn state(&mut self, now_us: i64) -> RobotState {
+    /// The state to publish now (a new sequence number each call); its `utime` label is the
+    /// wall clock plus the injected skew.
+    pub fn state(&mut self) -> RobotState {
         self.seq += 1;
         self.counters.states_sent += 1;
         let out = self.plant.output();
@@ -143,8 +163,11 @@ impl Emulator {
             _ => ([0.0; 3], [0.0; 3]),
         };
         RobotState {
-            utime: now_us,
+            utime: now_us().saturating_add(self.clock_skew_us),
             seq: self.seq,
+            session: self.session,
+            // The plant's output is current when it is sent.
+            age_us: 0,
             robot_id: self.robot.clone(),
             rho: out.obs[0],
             gamma: out.obs[1],
@@ -181,6 +204,14 @@ impl Emulator {
             "episode_log": self.episodes,
         })
     }
+}
+
+/// What the zenoh callbacks hand to the robot's loop.
+enum Inbound {
+    /// A walk command payload (it goes through the impairer).
+    Command(Vec<u8>),
+    /// The bridge's liveliness token appeared.
+    BridgeUp,
 }
 
 fn plant_for(task: &str, seed: u64) -> anyhow::Result<Plant> {
@@ -234,7 +265,13 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
     let stopper = Stopper::install(args.duration)?;
     let plant = plant_for(&args.task, args.seed)?;
     let period_us = us(plant.control_period());
-    let mut emu = Emulator::new(&args.robot, plant, args.timeout)?;
+    if !args.clock_skew.is_finite() {
+        anyhow::bail!(
+            "--clock-skew must be a number of seconds, got {}",
+            args.clock_skew
+        );
+    }
+    let mut emu = Emulator::new(&args.robot, plant, args.timeout, us(args.clock_skew))?;
     let mut inbound: Impairer<Vec<u8>> = Impairer::new(impair_params(args, 1)?);
     let mut outbound: Impairer<Vec<u8>> = Impairer::new(impair_params(args, 2)?);
 
@@ -248,16 +285,29 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         .express(true)
         .wait()
         .map_err(|e| anyhow::anyhow!("declare publisher {state_key}: {e}"))?;
-    let (tx, rx) = mpsc::channel::<Vec<u8>>();
+    let (tx, rx) = mpsc::channel::<Inbound>();
     let cmd_key = keys::walk_command(&args.robot)?;
-    let _commands = s
-        .declare_subscriber(cmd_key.clone())
+    let _commands = {
+        let tx = tx.clone();
+        s.declare_subscriber(cmd_key.clone())
+            .callback(move |sample| {
+                // The receiver lives as long as the loop below; a send error means it ended.
+                let _ = tx.send(Inbound::Command(sample.payload().to_bytes().into_owned()));
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("declare subscriber {cmd_key}: {e}"))?
+    };
+    let bridge_key = keys::alive_bridge(&args.robot)?;
+    let _bridge_up = s
+        .liveliness()
+        .declare_subscriber(bridge_key.clone())
         .callback(move |sample| {
-            // The receiver lives as long as the loop below; a send error means it ended.
-            let _ = tx.send(sample.payload().to_bytes().into_owned());
+            if sample.kind() == SampleKind::Put {
+                let _ = tx.send(Inbound::BridgeUp);
+            }
         })
         .wait()
-        .map_err(|e| anyhow::anyhow!("declare subscriber {cmd_key}: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("declare liveliness subscriber {bridge_key}: {e}"))?;
     let token_key = keys::alive_robot(&args.robot)?;
     let _token = s
         .liveliness()
@@ -281,10 +331,10 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
     let timeout_us = us(args.timeout);
     let send =
         |emu: &mut Emulator, outbound: &mut Impairer<Vec<u8>>, now: i64| -> anyhow::Result<()> {
-            outbound.push(emu.state(now).encode()?, now);
+            outbound.push(emu.state().encode()?, now);
             Ok(())
         };
-    let mut now = now_us();
+    let mut now = mono_us();
     send(&mut emu, &mut outbound, now)?;
     let mut last_step = now;
     let mut fresh = false;
@@ -292,13 +342,15 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         if let Some(c) = stopper.check() {
             break c;
         }
-        if let Ok(bytes) = rx.recv_timeout(Duration::from_millis(1)) {
-            inbound.push(bytes, now_us());
-            while let Ok(more) = rx.try_recv() {
-                inbound.push(more, now_us());
+        if let Ok(first) = rx.recv_timeout(Duration::from_millis(1)) {
+            for msg in std::iter::once(first).chain(std::iter::from_fn(|| rx.try_recv().ok())) {
+                match msg {
+                    Inbound::Command(bytes) => inbound.push(bytes, mono_us()),
+                    Inbound::BridgeUp => emu.on_bridge_appeared(),
+                }
             }
         }
-        now = now_us();
+        now = mono_us();
         for bytes in inbound.pop_due(now) {
             fresh |= emu.on_command(&bytes, now);
         }
@@ -344,6 +396,8 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         value["robot"] = args.robot.clone().into();
         value["task"] = args.task.clone().into();
         value["seed"] = args.seed.into();
+        value["session"] = emu.session().into();
+        value["clock_skew_s"] = args.clock_skew.into();
         value["stop"] = cause.name().into();
         value["impair_commands"] = serde_json::to_value(inbound.stats())?;
         value["impair_states"] = serde_json::to_value(outbound.stats())?;

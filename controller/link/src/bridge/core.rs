@@ -1,5 +1,6 @@
-use super::{BridgeParams, CommandPolicy};
+use super::{BallLost, BridgeParams, CommandPolicy};
 use crate::lcm::{LcmError, LcmMessage};
+use crate::peer::{PeerOrder, SeqCheck};
 use crate::{RobotState, WalkCommand};
 
 /// Counters of a bridge, all since it started.
@@ -7,15 +8,22 @@ use crate::{RobotState, WalkCommand};
 pub struct BridgeStats {
     /// State payloads received (all, good or bad).
     pub received: u64,
-    /// States accepted and answered with a command.
+    /// States accepted and answered with a command (the ball-not-seen ones included).
     pub accepted: u64,
-    /// Commands issued (policy answers and watchdog zeros).
+    /// Commands issued (policy answers, safe commands and watchdog zeros).
     pub commands: u64,
-    /// States dropped because their sequence number was already seen.
+    /// States dropped because their sequence number was already seen in their session.
     pub duplicates: u64,
-    /// States dropped because a newer sequence number was already seen.
+    /// States dropped because a newer sequence number was already seen in their session.
     pub out_of_order: u64,
-    /// States dropped because they were older than `max_state_age_s`.
+    /// States from a session the robot already left (a restarted robot's stragglers).
+    pub stale_session: u64,
+    /// Robot restarts seen as a new session id.
+    pub robot_restarts: u64,
+    /// Times the robot's liveliness token came back while a robot session was current
+    /// (its order is then forgotten).
+    pub robot_reappeared: u64,
+    /// States dropped because the robot reported them older than `max_state_age_s`.
     pub late: u64,
     /// Payloads that did not decode.
     pub malformed: u64,
@@ -23,6 +31,9 @@ pub struct BridgeStats {
     pub invalid: u64,
     /// States from another robot id.
     pub wrong_robot: u64,
+    /// States without the ball in sight, answered with the safe command (no policy, no
+    /// learning).
+    pub ball_lost: u64,
     /// Policy answers that were not finite (replaced by zero).
     pub policy_invalid: u64,
     /// Commands changed by clamping.
@@ -37,11 +48,13 @@ pub struct BridgeStats {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum DropReason {
-    /// Its sequence number was already accepted.
+    /// Its sequence number was already accepted in its session.
     Duplicate,
-    /// A newer sequence number was already accepted.
+    /// A newer sequence number was already accepted in its session.
     OutOfOrder,
-    /// It is older than `max_state_age_s`.
+    /// Its session is one the robot already left.
+    StaleSession,
+    /// The robot reports it older than `max_state_age_s`.
     Late,
     /// It did not decode.
     Malformed(LcmError),
@@ -72,13 +85,20 @@ pub enum Tick {
 }
 
 /// The bridge's logic as a pure state machine: states in, commands out, a watchdog, and
-/// counters. Time is in us on the clock of the messages' `utime` (the Unix epoch).
+/// counters.
+///
+/// Time is in us on the caller's monotonic clock ([`mono_us`](super::mono_us) in the
+/// [`Bridge`](super::Bridge)), read at the moment a state is received: no time stamp of
+/// the robot's is ever compared with it, so clock skew and NTP steps change nothing. The
+/// `utime` of the commands it makes is that clock too; the `Bridge` stamps its wall clock
+/// over it when publishing.
 #[derive(Debug, Clone)]
 pub struct BridgeCore<P> {
     robot: String,
     params: BridgeParams,
     policy: P,
-    last_seq: Option<i64>,
+    session: i64,
+    order: PeerOrder,
     /// Time of the last accepted state, or of the start.
     last_fresh_us: i64,
     stale: bool,
@@ -93,17 +113,19 @@ fn us(s: f64) -> i64 {
 }
 
 impl<P: CommandPolicy> BridgeCore<P> {
-    /// A bridge for `robot`, started at `now_us`. The watchdog counts from the start.
+    /// A bridge for `robot`, started at `now_us`, with a fresh random session id. The
+    /// watchdog counts from the start.
     pub fn new(robot: &str, params: BridgeParams, policy: P, now_us: i64) -> Self {
         Self {
             robot: robot.to_owned(),
             params,
             policy,
-            last_seq: None,
+            session: crate::peer::new_session_id(),
+            order: PeerOrder::default(),
             last_fresh_us: now_us,
             stale: false,
             last_zero_us: i64::MIN,
-            next_seq: 0,
+            next_seq: 1,
             stats: BridgeStats::default(),
         }
     }
@@ -118,12 +140,27 @@ impl<P: CommandPolicy> BridgeCore<P> {
         &self.params
     }
 
+    /// This bridge's session id, carried by every command.
+    pub fn session(&self) -> i64 {
+        self.session
+    }
+
     /// Whether the watchdog holds the robot at zero.
     pub fn is_stale(&self) -> bool {
         self.stale
     }
 
-    /// Handles an encoded state payload.
+    /// The robot's liveliness token (re)appeared: whatever session and sequence number come
+    /// next start afresh, so that a restarted robot that reuses its session id (or sends
+    /// none, 0) is not locked out.
+    pub fn on_robot_appeared(&mut self) {
+        if self.order.forget() {
+            self.stats.robot_reappeared += 1;
+            self.policy.interrupt();
+        }
+    }
+
+    /// Handles an encoded state payload received at `now_us`.
     pub fn on_payload(&mut self, bytes: &[u8], now_us: i64) -> Decision {
         match RobotState::decode(bytes) {
             Ok(state) => self.on_state(&state, now_us),
@@ -135,7 +172,8 @@ impl<P: CommandPolicy> BridgeCore<P> {
         }
     }
 
-    /// Handles a decoded state: validity, robot, sequence and age checks, then the policy,
+    /// Handles a decoded state received at `now_us`: validity, robot, session, sequence and
+    /// age checks, then the policy (or the safe command when the ball is not seen),
     /// clamping, and the command.
     pub fn on_state(&mut self, state: &RobotState, now_us: i64) -> Decision {
         self.stats.received += 1;
@@ -145,26 +183,53 @@ impl<P: CommandPolicy> BridgeCore<P> {
         } else if let Some(member) = self.invalid_member(state) {
             self.stats.invalid += 1;
             Some(DropReason::Invalid(member))
-        } else if self.last_seq == Some(state.seq) {
-            self.stats.duplicates += 1;
-            Some(DropReason::Duplicate)
-        } else if self.last_seq.is_some_and(|s| state.seq < s) {
-            self.stats.out_of_order += 1;
-            Some(DropReason::OutOfOrder)
-        } else if now_us.saturating_sub(state.utime) > us(self.params.max_state_age_s) {
+        } else if f64::from(state.age_us) > self.params.max_state_age_s * 1e6 {
             self.stats.late += 1;
             Some(DropReason::Late)
         } else {
-            None
+            match self.order.check(state.session, state.seq) {
+                SeqCheck::Next => None,
+                SeqCheck::NewSession { restart } => {
+                    if restart {
+                        self.stats.robot_restarts += 1;
+                        self.policy.interrupt();
+                    }
+                    None
+                }
+                SeqCheck::Duplicate => {
+                    self.stats.duplicates += 1;
+                    Some(DropReason::Duplicate)
+                }
+                SeqCheck::OutOfOrder => {
+                    self.stats.out_of_order += 1;
+                    Some(DropReason::OutOfOrder)
+                }
+                SeqCheck::StaleSession => {
+                    self.stats.stale_session += 1;
+                    Some(DropReason::StaleSession)
+                }
+            }
         };
         if let Some(reason) = reason {
             return Decision::Drop(reason);
         }
-        self.last_seq = Some(state.seq);
         self.last_fresh_us = now_us;
+        if self.stale {
+            // The link was down: the steps in between were not the policy's.
+            self.policy.interrupt();
+        }
         self.stale = false;
         self.stats.accepted += 1;
-        let raw = self.policy.command(state);
+        let raw = if state.ball_seen {
+            self.policy.command(state)
+        } else {
+            self.stats.ball_lost += 1;
+            self.policy.interrupt();
+            match self.params.ball_lost {
+                BallLost::Stop => [0.0; 3],
+                BallLost::Turn { vtheta } => [0.0, 0.0, vtheta],
+            }
+        };
         let v = if raw.iter().all(|x| x.is_finite()) {
             let (v, moved) = self.params.limits.clamp(raw);
             self.stats.clamped += u64::from(moved);
@@ -173,7 +238,7 @@ impl<P: CommandPolicy> BridgeCore<P> {
             self.stats.policy_invalid += 1;
             [0.0; 3]
         };
-        Decision::Command(self.command(v, now_us))
+        Decision::Command(self.command(v, state.age_us.max(0), now_us))
     }
 
     /// Advances the watchdog. Call it a few times per period.
@@ -187,12 +252,12 @@ impl<P: CommandPolicy> BridgeCore<P> {
             self.stats.watchdog_trips += 1;
             self.stats.watchdog_zeros += 1;
             self.last_zero_us = now_us;
-            return Tick::WatchdogFired(self.command([0.0; 3], now_us));
+            return Tick::WatchdogFired(self.command([0.0; 3], 0, now_us));
         }
         if now_us.saturating_sub(self.last_zero_us) >= us(self.params.period_s) {
             self.stats.watchdog_zeros += 1;
             self.last_zero_us = now_us;
-            return Tick::Zero(self.command([0.0; 3], now_us));
+            return Tick::Zero(self.command([0.0; 3], 0, now_us));
         }
         Tick::Idle
     }
@@ -200,16 +265,18 @@ impl<P: CommandPolicy> BridgeCore<P> {
     /// A zero command, counted like the others: for a bridge that stops on purpose and
     /// leaves the robot standing rather than walking on until its own timeout.
     pub fn zero_command(&mut self, now_us: i64) -> WalkCommand {
-        self.command([0.0; 3], now_us)
+        self.command([0.0; 3], 0, now_us)
     }
 
-    fn command(&mut self, v: [f64; 3], now_us: i64) -> WalkCommand {
+    fn command(&mut self, v: [f64; 3], age_us: i32, now_us: i64) -> WalkCommand {
         self.stats.commands += 1;
         let seq = self.next_seq;
         self.next_seq += 1;
         WalkCommand {
             utime: now_us,
             seq,
+            session: self.session,
+            age_us,
             vx: v[0],
             vy: v[1],
             vtheta: v[2],
@@ -222,13 +289,15 @@ impl<P: CommandPolicy> BridgeCore<P> {
         let dist = |x: f64| x.is_finite() && (0.0..=d).contains(&x);
         let angle = |x: f64| x.is_finite() && (-180.0..=180.0).contains(&x);
         let coord = |x: f64| x.is_finite() && x.abs() <= d;
-        if !dist(s.rho) {
+        // Without the ball in sight the observation is not used: it may hold anything.
+        let seen = s.ball_seen;
+        if seen && !dist(s.rho) {
             Some("rho")
-        } else if !angle(s.gamma) {
+        } else if seen && !angle(s.gamma) {
             Some("gamma")
-        } else if !angle(s.phi) {
+        } else if seen && !angle(s.phi) {
             Some("phi")
-        } else if !dist(s.psi) {
+        } else if seen && !dist(s.psi) {
             Some("psi")
         } else if !coord(s.odometry[0]) || !coord(s.odometry[1]) || !s.odometry[2].is_finite() {
             Some("odometry")
@@ -238,6 +307,8 @@ impl<P: CommandPolicy> BridgeCore<P> {
             Some("reward")
         } else if s.episode < 0 {
             Some("episode")
+        } else if s.age_us < 0 {
+            Some("age_us")
         } else {
             None
         }
@@ -249,13 +320,19 @@ mod tests {
     use super::*;
     use crate::LcmMessage;
 
-    const T0: i64 = 1_700_000_000_000_000;
+    /// The bridge's monotonic clock at start, us.
+    const T0: i64 = 3_000_000;
     const MS: i64 = 1000;
+    const ROBOT: i64 = 0x5eed;
 
-    fn state(seq: i64, utime: i64) -> RobotState {
+    /// A state of the robot's session `ROBOT`; its `utime` is the robot's wall clock, which
+    /// the bridge never compares with its own.
+    fn state(seq: i64, age_us: i32) -> RobotState {
         RobotState {
-            utime,
+            utime: 1_700_000_000_000_000 + seq,
             seq,
+            session: ROBOT,
+            age_us,
             robot_id: "nao".into(),
             rho: 500.0,
             gamma: 10.0,
@@ -284,22 +361,24 @@ mod tests {
     #[test]
     fn a_state_gets_the_policy_command() {
         let mut c = core();
-        let d = c.on_state(&state(0, T0), T0 + 5 * MS);
+        let d = c.on_state(&state(1, 2500), T0 + 5 * MS);
         let Decision::Command(cmd) = d else {
             panic!("{d:?}")
         };
         assert_eq!(cmd.velocity(), [120.0, 2.0, 10.0]);
-        assert_eq!((cmd.utime, cmd.seq, cmd.ttl_ms), (T0 + 5 * MS, 0, 600));
+        // Its first command: seq 1 of the bridge's session, carrying the state's age.
+        assert_eq!(
+            (cmd.utime, cmd.seq, cmd.session, cmd.age_us, cmd.ttl_ms),
+            (T0 + 5 * MS, 1, c.session(), 2500, 600)
+        );
+        assert_ne!(c.session(), 0);
         assert_eq!(c.stats().accepted, 1);
     }
 
     #[test]
     fn watchdog_fires_at_the_stated_time_and_not_before() {
         let mut c = core();
-        assert!(matches!(
-            c.on_state(&state(0, T0), T0),
-            Decision::Command(_)
-        ));
+        assert!(matches!(c.on_state(&state(1, 0), T0), Decision::Command(_)));
         // 0.8 s after the last fresh state, not 1 us before.
         assert_eq!(c.on_tick(T0 + 800 * MS - 1), Tick::Idle);
         assert!(!c.is_stale());
@@ -316,7 +395,7 @@ mod tests {
         // A fresh state clears it; the next trip is counted again.
         let now = T0 + 1100 * MS;
         assert!(matches!(
-            c.on_state(&state(1, now), now),
+            c.on_state(&state(2, 0), now),
             Decision::Command(_)
         ));
         assert!(!c.is_stale());
@@ -346,31 +425,28 @@ mod tests {
     #[test]
     fn duplicates_out_of_order_and_late_are_dropped_and_counted() {
         let mut c = core();
-        assert!(matches!(
-            c.on_state(&state(5, T0), T0),
-            Decision::Command(_)
-        ));
+        assert!(matches!(c.on_state(&state(5, 0), T0), Decision::Command(_)));
         assert_eq!(
-            c.on_state(&state(5, T0), T0),
+            c.on_state(&state(5, 0), T0),
             Decision::Drop(DropReason::Duplicate)
         );
         assert_eq!(
-            c.on_state(&state(3, T0), T0),
+            c.on_state(&state(3, 0), T0),
             Decision::Drop(DropReason::OutOfOrder)
         );
         // Gaps are fine (loss), as long as the sequence moves forward.
         assert!(matches!(
-            c.on_state(&state(9, T0), T0 + MS),
+            c.on_state(&state(9, 0), T0 + MS),
             Decision::Command(_)
         ));
-        // Late: utime more than 0.8 s before now.
+        // Late: the robot says its perception is more than 0.8 s old.
         let now = T0 + 2000 * MS;
         assert_eq!(
-            c.on_state(&state(10, now - 801 * MS), now),
+            c.on_state(&state(10, 800_001), now),
             Decision::Drop(DropReason::Late)
         );
         assert!(matches!(
-            c.on_state(&state(11, now - 800 * MS), now),
+            c.on_state(&state(11, 800_000), now),
             Decision::Command(_)
         ));
         let s = c.stats();
@@ -380,6 +456,104 @@ mod tests {
         );
         // Dropped states do not feed the watchdog.
         assert_eq!(c.on_tick(now + 799 * MS), Tick::Idle);
+    }
+
+    #[test]
+    fn the_robots_wall_clock_is_never_compared_with_the_bridges() {
+        // 10 s ahead, 10 s behind, or nonsense: every state is answered.
+        let mut c = core();
+        for (k, utime) in [
+            (1, 10_000_000),
+            (2, -10_000_000),
+            (3, i64::MIN),
+            (4, i64::MAX),
+        ] {
+            let mut s = state(k, 0);
+            s.utime = utime;
+            assert!(matches!(c.on_state(&s, T0 + k * MS), Decision::Command(_)));
+        }
+        assert_eq!(c.stats().late, 0);
+    }
+
+    #[test]
+    fn a_restarted_robot_is_answered_at_once_and_its_old_session_is_not() {
+        let mut c = core();
+        for k in 1..=100 {
+            assert!(matches!(
+                c.on_state(&state(k, 0), T0 + k * MS),
+                Decision::Command(_)
+            ));
+        }
+        // The robot restarts: a new session, seq 1 again, answered at once.
+        let mut fresh = state(1, 0);
+        fresh.session = ROBOT + 1;
+        let now = T0 + 200 * MS;
+        assert!(matches!(c.on_state(&fresh, now), Decision::Command(_)));
+        fresh.seq = 2;
+        assert!(matches!(c.on_state(&fresh, now + MS), Decision::Command(_)));
+        // A straggler of the old session is dropped, not taken for the current one.
+        assert_eq!(
+            c.on_state(&state(101, 0), now + 2 * MS),
+            Decision::Drop(DropReason::StaleSession)
+        );
+        // A robot that sends no session id (0) restarts: its token coming back lets it in.
+        let mut c = core();
+        let mut s = state(40, 0);
+        s.session = 0;
+        assert!(matches!(c.on_state(&s, T0), Decision::Command(_)));
+        s.seq = 1;
+        assert_eq!(c.on_state(&s, T0), Decision::Drop(DropReason::OutOfOrder));
+        c.on_robot_appeared();
+        assert!(matches!(c.on_state(&s, T0), Decision::Command(_)));
+        let st = c.stats();
+        assert_eq!((st.robot_reappeared, st.out_of_order), (1, 1));
+    }
+
+    #[test]
+    fn without_the_ball_the_safe_command_goes_out_and_the_policy_is_not_asked() {
+        #[derive(Default)]
+        struct Counting {
+            asked: u32,
+            interrupted: u32,
+        }
+        impl CommandPolicy for Counting {
+            fn command(&mut self, _: &RobotState) -> [f64; 3] {
+                self.asked += 1;
+                [100.0, 0.0, 0.0]
+            }
+            fn interrupt(&mut self) {
+                self.interrupted += 1;
+            }
+        }
+        let params = BridgeParams {
+            ball_lost: BallLost::Turn { vtheta: 45.0 },
+            ..BridgeParams::default()
+        };
+        let mut c = BridgeCore::new("nao", params, Counting::default(), T0);
+        assert!(matches!(c.on_state(&state(1, 0), T0), Decision::Command(_)));
+        let mut lost = state(2, 0);
+        lost.ball_seen = false;
+        // Not seen: the observation is stale and may hold anything.
+        lost.rho = f64::NAN;
+        let Decision::Command(cmd) = c.on_state(&lost, T0 + MS) else {
+            panic!()
+        };
+        // The search turn, clamped into the kicking walk's 30 deg/s.
+        assert_eq!(cmd.velocity(), [0.0, 0.0, 30.0]);
+        assert_eq!(c.stats().ball_lost, 1);
+        assert!(!c.is_stale());
+        assert_eq!((c.policy.asked, c.policy.interrupted), (1, 1));
+        // Seen again: the policy answers.
+        let Decision::Command(cmd) = c.on_state(&state(3, 0), T0 + 2 * MS) else {
+            panic!()
+        };
+        assert_eq!(cmd.vx, 100.0);
+        // The default safe command is zero.
+        let mut c = core();
+        let Decision::Command(cmd) = c.on_state(&lost, T0) else {
+            panic!()
+        };
+        assert_eq!(cmd.velocity(), [0.0; 3]);
     }
 
     #[test]
@@ -398,7 +572,7 @@ mod tests {
             (|s| s.episode = -1, "episode"),
         ];
         for (i, (spoil, member)) in cases.iter().enumerate() {
-            let mut s = state(i as i64, T0);
+            let mut s = state(i as i64 + 1, 0);
             spoil(&mut s);
             assert_eq!(
                 c.on_state(&s, T0),
@@ -407,7 +581,7 @@ mod tests {
         }
         assert_eq!(c.stats().invalid, 9);
         assert_eq!(c.stats().accepted, 0);
-        let mut other = state(100, T0);
+        let mut other = state(100, 0);
         other.robot_id = "other".into();
         assert_eq!(
             c.on_state(&other, T0),
@@ -419,7 +593,7 @@ mod tests {
     fn commands_are_clamped_and_bad_policy_answers_zeroed() {
         let wild = |_: &RobotState| [500.0, -100.0, 45.0];
         let mut c = BridgeCore::new("nao", BridgeParams::default(), wild, T0);
-        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else {
+        let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
             panic!()
         };
         assert_eq!(cmd.velocity(), [120.0, -70.0, 30.0]);
@@ -430,7 +604,7 @@ mod tests {
             |_: &RobotState| [f64::NAN, 0.0, 0.0],
             T0,
         );
-        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else {
+        let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
             panic!()
         };
         assert_eq!(cmd.velocity(), [0.0; 3]);
@@ -438,7 +612,7 @@ mod tests {
         // Negative forward speed clamps to 0 (kicking walks only forward).
         let back = |_: &RobotState| [-10.0, 0.0, 0.0];
         let mut c = BridgeCore::new("nao", BridgeParams::default(), back, T0);
-        let Decision::Command(cmd) = c.on_state(&state(0, T0), T0) else {
+        let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
             panic!()
         };
         assert_eq!(cmd.vx, 0.0);
@@ -447,7 +621,7 @@ mod tests {
     #[test]
     fn malformed_payloads_are_counted() {
         let mut c = core();
-        let mut bytes = state(0, T0).encode().unwrap();
+        let mut bytes = state(1, 0).encode().unwrap();
         bytes.truncate(20);
         assert!(matches!(
             c.on_payload(&bytes, T0),
@@ -458,7 +632,7 @@ mod tests {
             Decision::Drop(DropReason::Malformed(_))
         ));
         assert_eq!(c.stats().malformed, 2);
-        let good = state(1, T0).encode().unwrap();
+        let good = state(2, 0).encode().unwrap();
         assert!(matches!(c.on_payload(&good, T0), Decision::Command(_)));
     }
 }

@@ -1,23 +1,28 @@
 //! The robot bridge: the robot's state in, a policy, walk commands out, and a watchdog.
 //!
 //! [`BridgeCore`] is the whole logic as a pure state machine; [`Bridge`] wires it to zenoh:
-//! a subscriber on `naodrl/<robot>/state` feeds [`BridgeCore::on_payload`], a timer thread
+//! a subscriber on `naodrl/robot/<robot>/state` feeds [`BridgeCore::on_payload`], a timer thread
 //! calls [`BridgeCore::on_tick`] four times per period, every command goes out on
-//! `naodrl/<robot>/cmd/walk` (and, with [`BridgeConfig::ros2_twist`], as a ROS 2 Twist), and
-//! a liveliness token `naodrl/<robot>/alive/bridge` announces the bridge.
+//! `naodrl/robot/<robot>/cmd/walk` (and, with [`BridgeConfig::ros2_twist`], as a ROS 2 Twist), and
+//! a liveliness token `naodrl/robot/<robot>/alive/bridge` announces the bridge. The robot's own
+//! token coming back ([`BridgeCore::on_robot_appeared`]) starts its order afresh.
+//!
+//! Every local timer runs on [`mono_us`], a monotonic clock read at the moment of receipt;
+//! the wall clock ([`now_us`]) only labels messages for logs.
 
 mod core;
 mod params;
 
 pub use self::core::{BridgeCore, BridgeStats, Decision, DropReason, Tick};
-pub use params::{BridgeParams, WalkLimits};
+pub use params::{BallLost, BridgeParams, WalkLimits};
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use zenoh::qos::{CongestionControl, Priority};
+use zenoh::sample::SampleKind;
 use zenoh::Wait;
 
 use crate::{keys, twist, LcmMessage, LinkError, LinkSession, RobotState, WalkCommand};
@@ -26,6 +31,11 @@ use crate::{keys, twist, LcmMessage, LinkError, LinkSession, RobotState, WalkCom
 pub trait CommandPolicy {
     /// The walk command `[vx, vy, vtheta]` (mm/s, mm/s, deg/s) for a validated state.
     fn command(&mut self, state: &RobotState) -> [f64; 3];
+
+    /// The loop was interrupted (the ball out of sight, the link down, the robot restarted):
+    /// the steps since the last [`command`](Self::command) were not the policy's, so a
+    /// learning policy must not connect its next update across them.
+    fn interrupt(&mut self) {}
 }
 
 impl<F: FnMut(&RobotState) -> [f64; 3]> CommandPolicy for F {
@@ -34,7 +44,16 @@ impl<F: FnMut(&RobotState) -> [f64; 3]> CommandPolicy for F {
     }
 }
 
-/// Microseconds since the Unix epoch, the clock of `utime`.
+/// Microseconds on this process's monotonic clock (from its first call): the clock of
+/// every local timer (watchdog, time to live, gate timeout). It never jumps with NTP and
+/// is never compared with another machine's.
+pub fn mono_us() -> i64 {
+    static START: OnceLock<Instant> = OnceLock::new();
+    let start = *START.get_or_init(Instant::now);
+    i64::try_from(start.elapsed().as_micros()).unwrap_or(i64::MAX)
+}
+
+/// Microseconds since the Unix epoch, the clock of `utime`: a label for logs only.
 pub fn now_us() -> i64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -71,6 +90,10 @@ impl CommandPolicy for BoxedPolicy {
     fn command(&mut self, state: &RobotState) -> [f64; 3] {
         self.0.command(state)
     }
+
+    fn interrupt(&mut self) {
+        self.0.interrupt();
+    }
 }
 
 type Core = BridgeCore<BoxedPolicy>;
@@ -81,7 +104,12 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// Publishes `cmd` with the wall clock as its `utime` label (the core's is monotonic).
     fn send(&self, cmd: &WalkCommand) {
+        let cmd = WalkCommand {
+            utime: now_us(),
+            ..*cmd
+        };
         // Errors here are counted nowhere else; a failed put on a live session is a
         // transport fault, reported on stderr.
         match cmd.encode() {
@@ -93,7 +121,7 @@ impl Outputs {
             Err(e) => eprintln!("naodrl-link bridge: walk command encode failed: {e}"),
         }
         if let Some(p) = &self.twist {
-            if let Err(e) = p.put(twist::twist_cdr(cmd).to_vec()).wait() {
+            if let Err(e) = p.put(twist::twist_cdr(&cmd).to_vec()).wait() {
                 eprintln!("naodrl-link bridge: twist put failed: {e}");
             }
         }
@@ -114,6 +142,7 @@ pub struct Bridge {
     running: Arc<AtomicBool>,
     ticker: Option<JoinHandle<()>>,
     _subscriber: zenoh::pubsub::Subscriber<()>,
+    _robot_presence: zenoh::pubsub::Subscriber<()>,
     _token: zenoh::liveliness::LivelinessToken,
 }
 
@@ -158,7 +187,7 @@ impl Bridge {
             &config.robot,
             config.params,
             policy,
-            now_us(),
+            mono_us(),
         )));
         let state_key = keys::state(&config.robot)?;
         let running = Arc::new(AtomicBool::new(true));
@@ -175,7 +204,7 @@ impl Bridge {
                     if !running.load(Ordering::Relaxed) {
                         return;
                     }
-                    match core.on_payload(&bytes, now_us()) {
+                    match core.on_payload(&bytes, mono_us()) {
                         Decision::Command(cmd) => outputs.send(&cmd),
                         Decision::Drop(DropReason::Malformed(e)) => {
                             eprintln!("naodrl-link bridge: malformed state dropped: {e}");
@@ -185,6 +214,21 @@ impl Bridge {
                 })
                 .wait()
                 .map_err(LinkError::zenoh(format!("declare subscriber {state_key}")))?
+        };
+        let robot_presence = {
+            let core = Arc::clone(&core);
+            let key = keys::alive_robot(&config.robot)?;
+            s.liveliness()
+                .declare_subscriber(key.clone())
+                .callback(move |sample| {
+                    if sample.kind() == SampleKind::Put {
+                        lock(&core).on_robot_appeared();
+                    }
+                })
+                .wait()
+                .map_err(LinkError::zenoh(format!(
+                    "declare liveliness subscriber {key}"
+                )))?
         };
         let token_key = keys::alive_bridge(&config.robot)?;
         let token = s
@@ -203,7 +247,7 @@ impl Bridge {
                 .spawn(move || {
                     while running.load(Ordering::Relaxed) {
                         std::thread::sleep(tick);
-                        let t = lock(&core).on_tick(now_us());
+                        let t = lock(&core).on_tick(mono_us());
                         match t {
                             Tick::Idle => {}
                             Tick::WatchdogFired(cmd) => {
@@ -229,6 +273,7 @@ impl Bridge {
             running,
             ticker: Some(ticker),
             _subscriber: subscriber,
+            _robot_presence: robot_presence,
             _token: token,
         })
     }
@@ -249,7 +294,7 @@ impl Bridge {
     pub fn stop_with_zero(mut self) -> BridgeStats {
         self.halt();
         let mut core = lock(&self.core);
-        let cmd = core.zero_command(now_us());
+        let cmd = core.zero_command(mono_us());
         self.outputs.send(&cmd);
         core.stats()
     }

@@ -45,6 +45,20 @@ impl WalkLimits {
     }
 }
 
+/// What the bridge commands while the robot does not see the ball: the observation is
+/// stale then, so the policy is not asked and does not learn from those steps.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum BallLost {
+    /// Stand still (zero command), the default.
+    #[default]
+    Stop,
+    /// Turn in place to search, at this rate (deg/s; clamped into the walk's limits).
+    Turn {
+        /// Turn rate, deg/s (positive: counter-clockwise).
+        vtheta: f64,
+    },
+}
+
 /// Bridge parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BridgeParams {
@@ -53,15 +67,18 @@ pub struct BridgeParams {
     /// Watchdog: with no fresh state for this long the bridge commands zero, s (default
     /// 4 periods = 0.8 s; twist_mux and diff_drive_controller use 0.5 s).
     pub watchdog_s: f64,
-    /// A state older than this (its `utime` against the bridge's clock) is late and dropped,
-    /// s (default 0.8; `f64::INFINITY` when the clocks are not synchronised).
+    /// A state the robot reports older than this (its `age_us`, measured on the robot's own
+    /// clock) is late and dropped, s (default 0.8). No wall clocks are compared.
     pub max_state_age_s: f64,
-    /// Time to live written into each command, ms (default 600: three periods).
+    /// Time to live written into each command, ms (default 600: three periods), counted by
+    /// the robot from the command's receipt.
     pub command_ttl_ms: i32,
     /// Largest plausible distance (rho, psi, odometry x and y), mm (default 20 000).
     pub max_distance_mm: f64,
     /// The walk's limits.
     pub limits: WalkLimits,
+    /// The safe command while the ball is not seen.
+    pub ball_lost: BallLost,
 }
 
 impl Default for BridgeParams {
@@ -73,6 +90,7 @@ impl Default for BridgeParams {
             command_ttl_ms: 600,
             max_distance_mm: 20_000.0,
             limits: WalkLimits::KICKING,
+            ball_lost: BallLost::Stop,
         }
     }
 }

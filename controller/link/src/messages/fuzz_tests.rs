@@ -1,15 +1,17 @@
 //! Fuzzing every decoder with a million random and mutated buffers (seeded), and property
 //! round trips.
 
-use super::schema_tests::{sample_command, sample_episode, sample_state, sample_step};
+use super::schema_tests::{
+    sample_command, sample_controller_episode, sample_episode, sample_state, sample_step,
+};
 use super::*;
 use crate::lcm::LcmMessage;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// Buffers per decoder; four decoders make a million.
-const PER_DECODER: usize = 250_000;
+/// Buffers per decoder; five decoders make a million.
+const PER_DECODER: usize = 200_000;
 
 fn mutate(rng: &mut ChaCha8Rng, seed: &[u8]) -> Vec<u8> {
     let mut b = seed.to_vec();
@@ -72,6 +74,7 @@ fn a_million_fuzzed_buffers_never_panic() {
         fuzz(&sample_command(), 2),
         fuzz(&sample_step(), 3),
         fuzz(&sample_episode(), 4),
+        fuzz(&sample_controller_episode(), 5),
     ];
     // Single-bit flips in doubles decode fine, so every decoder accepted some buffers.
     assert!(ok.iter().all(|&n| n > 1000), "{ok:?}");
@@ -92,8 +95,8 @@ fn same_bytes<M: LcmMessage>(m: &M) -> bool {
 
 proptest! {
     #[test]
-    fn robot_state_roundtrips(utime: i64, seq: i64, id in text(), v: [f64; 4], seen: bool, odo: [f64; 3], vel: [f64; 3], episode: i64, done: bool, reward: [f64; 3]) {
-        let m = RobotState { utime, seq, robot_id: id, rho: v[0], gamma: v[1], phi: v[2], psi: v[3], ball_seen: seen, odometry: odo, velocity: vel, episode, done, reward };
+    fn robot_state_roundtrips(utime: i64, seq: i64, session: i64, age_us: i32, id in text(), v: [f64; 4], seen: bool, odo: [f64; 3], vel: [f64; 3], episode: i64, done: bool, reward: [f64; 3]) {
+        let m = RobotState { utime, seq, session, age_us, robot_id: id, rho: v[0], gamma: v[1], phi: v[2], psi: v[3], ball_seen: seen, odometry: odo, velocity: vel, episode, done, reward };
         prop_assert!(same_bytes(&m));
         if v.iter().chain(odo.iter()).chain(vel.iter()).chain(reward.iter()).all(|x| !x.is_nan()) {
             prop_assert_eq!(RobotState::decode(&m.encode().unwrap()).unwrap(), m);
@@ -101,8 +104,8 @@ proptest! {
     }
 
     #[test]
-    fn walk_command_roundtrips(utime: i64, seq: i64, v: [f64; 3], ttl_ms: i32) {
-        let m = WalkCommand { utime, seq, vx: v[0], vy: v[1], vtheta: v[2], ttl_ms };
+    fn walk_command_roundtrips(utime: i64, seq: i64, session: i64, age_us: i32, v: [f64; 3], ttl_ms: i32) {
+        let m = WalkCommand { utime, seq, session, age_us, vx: v[0], vy: v[1], vtheta: v[2], ttl_ms };
         prop_assert!(same_bytes(&m));
     }
 
@@ -120,6 +123,13 @@ proptest! {
                                   goal: bool, beta: f64) {
         let m = EpisodeSummary { utime, run, scheme, run_index, episode, steps, ret: f[0],
             end_cause, goal, speed_pct: f[1], fault_pct: f[2], fitness: f[3], epsilon: f[4], beta };
+        prop_assert!(same_bytes(&m));
+    }
+    #[test]
+    fn controller_episode_roundtrips(utime: i64, run in text(), scheme in text(), episode: i64,
+                                     steps: i64, f: [f64; 3], updates: i64, rejected: i64) {
+        let m = ControllerEpisode { utime, run, scheme, episode, steps, ret: f[0],
+            epsilon: f[1], beta: f[2], updates, rejected };
         prop_assert!(same_bytes(&m));
     }
 }

@@ -5,6 +5,7 @@
 //! compile time, and a test parses the `.lcm` text and checks that both agree, member by member
 //! and byte by byte.
 
+mod controller_episode;
 mod episode_summary;
 mod robot_state;
 mod step_telemetry;
@@ -15,6 +16,7 @@ mod fuzz_tests;
 #[cfg(test)]
 mod schema_tests;
 
+pub use controller_episode::ControllerEpisode;
 pub use episode_summary::EpisodeSummary;
 pub use robot_state::RobotState;
 pub use step_telemetry::StepTelemetry;

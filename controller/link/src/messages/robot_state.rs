@@ -5,10 +5,16 @@ use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotState {
-    /// Time stamp, us since the Unix epoch.
+    /// The sender's wall clock, us since the Unix epoch: a label for logs, never compared
+    /// with the receiver's clock.
     pub utime: i64,
-    /// Sequence number, +1 per message from one sender.
+    /// Sequence number, +1 per message within one session.
     pub seq: i64,
+    /// The sender's session (boot) id: random and non-zero, new at each start, so that a
+    /// restarted sender is told from a reordered one.
+    pub session: i64,
+    /// How old the perception is when sent, us, measured on the sender's clock.
+    pub age_us: i32,
     /// The robot's name (the `<robot>` of the key expressions).
     pub robot_id: String,
     /// Robot-ball distance, mm.
@@ -19,7 +25,8 @@ pub struct RobotState {
     pub phi: f64,
     /// Ball-target distance, mm.
     pub psi: f64,
-    /// Whether the ball is currently seen.
+    /// Whether the ball is currently seen; when not, the observation is stale and the bridge
+    /// sends its safe command instead of asking the policy.
     pub ball_seen: bool,
     /// Odometry: x mm, y mm, theta deg.
     pub odometry: [f64; 3],
@@ -39,6 +46,8 @@ impl RobotState {
     pub const MEMBERS: &'static [Member] = &[
         Member::scalar("utime", "int64_t"),
         Member::scalar("seq", "int64_t"),
+        Member::scalar("session", "int64_t"),
+        Member::scalar("age_us", "int32_t"),
         Member::scalar("robot_id", "string"),
         Member::scalar("rho", "double"),
         Member::scalar("gamma", "double"),
@@ -65,6 +74,8 @@ impl LcmMessage for RobotState {
     fn encode_members(&self, w: &mut LcmWriter) -> Result<(), LcmError> {
         w.put_i64(self.utime);
         w.put_i64(self.seq);
+        w.put_i64(self.session);
+        w.put_i32(self.age_us);
         w.put_str("robot_id", &self.robot_id)?;
         w.put_f64(self.rho);
         w.put_f64(self.gamma);
@@ -83,6 +94,8 @@ impl LcmMessage for RobotState {
         Ok(Self {
             utime: r.get_i64()?,
             seq: r.get_i64()?,
+            session: r.get_i64()?,
+            age_us: r.get_i32()?,
             robot_id: r.get_string()?,
             rho: r.get_f64()?,
             gamma: r.get_f64()?,

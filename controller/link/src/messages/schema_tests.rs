@@ -9,6 +9,7 @@ const ROBOT_STATE_LCM: &str = include_str!("../../lcm/robot_state_t.lcm");
 const WALK_COMMAND_LCM: &str = include_str!("../../lcm/walk_command_t.lcm");
 const STEP_TELEMETRY_LCM: &str = include_str!("../../lcm/step_telemetry_t.lcm");
 const EPISODE_SUMMARY_LCM: &str = include_str!("../../lcm/episode_summary_t.lcm");
+const CONTROLLER_EPISODE_LCM: &str = include_str!("../../lcm/controller_episode_t.lcm");
 
 /// A parsed member: name, type, dimensions as (is_variable, size text).
 #[derive(Debug)]
@@ -208,6 +209,8 @@ pub(crate) fn sample_state() -> RobotState {
     RobotState {
         utime: 1_700_000_000_123_456,
         seq: 42,
+        session: -0x1234_5678_9abc_def0,
+        age_us: 1250,
         robot_id: "nao1".into(),
         rho: 812.5,
         gamma: -12.25,
@@ -226,6 +229,8 @@ pub(crate) fn sample_command() -> WalkCommand {
     WalkCommand {
         utime: 1_700_000_000_223_456,
         seq: 43,
+        session: 0x0fed_cba9_8765_4321,
+        age_us: 310,
         vx: 120.0,
         vy: -35.5,
         vtheta: 7.25,
@@ -266,6 +271,21 @@ pub(crate) fn sample_episode() -> EpisodeSummary {
     }
 }
 
+pub(crate) fn sample_controller_episode() -> ControllerEpisode {
+    ControllerEpisode {
+        utime: 11,
+        run: "fmu-7".into(),
+        scheme: "NeASh".into(),
+        episode: 41,
+        steps: 87,
+        ret: -55.5,
+        epsilon: 0.125,
+        beta: 0.375,
+        updates: 3571,
+        rejected: 2,
+    }
+}
+
 #[test]
 fn robot_state_matches_its_lcm_file() {
     let m = sample_state();
@@ -275,6 +295,8 @@ fn robot_state_matches_its_lcm_file() {
         vec![
             ("utime", Value::I64(m.utime)),
             ("seq", Value::I64(m.seq)),
+            ("session", Value::I64(m.session)),
+            ("age_us", Value::I32(m.age_us)),
             ("robot_id", s(&m.robot_id)),
             ("rho", f(m.rho)),
             ("gamma", f(m.gamma)),
@@ -299,6 +321,8 @@ fn walk_command_matches_its_lcm_file() {
         vec![
             ("utime", Value::I64(m.utime)),
             ("seq", Value::I64(m.seq)),
+            ("session", Value::I64(m.session)),
+            ("age_us", Value::I32(m.age_us)),
             ("vx", f(m.vx)),
             ("vy", f(m.vy)),
             ("vtheta", f(m.vtheta)),
@@ -356,6 +380,27 @@ fn episode_summary_matches_its_lcm_file() {
 }
 
 #[test]
+fn controller_episode_matches_its_lcm_file() {
+    let m = sample_controller_episode();
+    check(
+        CONTROLLER_EPISODE_LCM,
+        &m,
+        vec![
+            ("utime", Value::I64(m.utime)),
+            ("run", s(&m.run)),
+            ("scheme", s(&m.scheme)),
+            ("episode", Value::I64(m.episode)),
+            ("steps", Value::I64(m.steps)),
+            ("ret", f(m.ret)),
+            ("epsilon", f(m.epsilon)),
+            ("beta", f(m.beta)),
+            ("updates", Value::I64(m.updates)),
+            ("rejected", Value::I64(m.rejected)),
+        ],
+    );
+}
+
+#[test]
 fn independent_hash_reproduces_lcm_example_t() {
     let text = "package exlcm;\nstruct example_t {\n int64_t timestamp;\n double position[3];\n \
                 double orientation[4];\n int32_t num_ranges;\n int16_t ranges[num_ranges];\n \
@@ -397,6 +442,7 @@ fn roundtrips_truncations_trailing_and_fingerprints() {
     roundtrip(&sample_command());
     roundtrip(&sample_step());
     roundtrip(&sample_episode());
+    roundtrip(&sample_controller_episode());
 }
 
 #[test]
@@ -406,6 +452,7 @@ fn fingerprints_are_distinct() {
         WalkCommand::FINGERPRINT,
         StepTelemetry::FINGERPRINT,
         EpisodeSummary::FINGERPRINT,
+        ControllerEpisode::FINGERPRINT,
     ];
     for i in 0..fps.len() {
         for j in i + 1..fps.len() {
@@ -436,16 +483,17 @@ fn huge_lengths_are_errors() {
             );
         }
     }
-    // A string length of 2^31 - 1 in robot_state.
+    // A string length of 2^31 - 1 in robot_state (after fingerprint, utime, seq, session,
+    // age_us).
     let mut b = sample_state().encode().unwrap();
-    b[24..28].copy_from_slice(&i32::MAX.to_be_bytes());
+    b[36..40].copy_from_slice(&i32::MAX.to_be_bytes());
     assert!(matches!(
         RobotState::decode(&b),
         Err(LcmError::Length { .. })
     ));
 }
 
-/// Base hashes and encodings produced by the Python classes that `lcm-gen -p` (lcm 1.5.3)
+/// Fingerprints and encodings produced by the Python classes that `lcm-gen -p` (lcm 1.5.3)
 /// generates from our `.lcm` files, for the sample messages above.
 mod lcm_gen_known_answers {
     use super::*;
@@ -458,27 +506,32 @@ mod lcm_gen_known_answers {
     }
 
     #[test]
-    fn base_hashes_match_lcm_gen() {
-        let rot = |b: u64| b.rotate_left(1);
-        assert_eq!(RobotState::FINGERPRINT, rot(0xa5e7_08ef_d99c_91ea));
-        assert_eq!(WalkCommand::FINGERPRINT, rot(0x744f_6bbc_c7c6_ab55));
-        assert_eq!(StepTelemetry::FINGERPRINT, rot(0xccae_2a8f_14ab_334f));
-        assert_eq!(EpisodeSummary::FINGERPRINT, rot(0x8d5e_4eb1_9626_fd82));
+    fn fingerprints_match_lcm_gen() {
+        // `_get_packed_fingerprint()` of each lcm-gen class: the base hash rotated by one.
+        assert_eq!(RobotState::FINGERPRINT, 0x9012_0741_a118_cf2b);
+        assert_eq!(WalkCommand::FINGERPRINT, 0xa79b_a820_5240_8788);
+        assert_eq!(StepTelemetry::FINGERPRINT, 0x995c_551e_2956_669f);
+        assert_eq!(EpisodeSummary::FINGERPRINT, 0x1abc_9d63_2c4d_fb05);
+        assert_eq!(ControllerEpisode::FINGERPRINT, 0x5f7d_b08e_1ef7_f019);
     }
 
     #[test]
     fn encodings_match_python_lcm() {
-        let walk = "e89ed7798f8d56aa00060a241821a8e0000000000000002b405e000000000000c041c000000000\
-                    00401d00000000000000000190";
+        let walk = "a79ba8205240878800060a241821a8e0000000000000002b0fedcba98765432100000136\
+                    405e000000000000c041c00000000000401d00000000000000000190";
         let step = "995c551e2956669f00000000000000050000000000000007000000000000006300000\
                     00a44524c2d4e65415368000000000440890000000000003ff0000000000000c000000000000000\
                     409770000000000000000003405e0000000000000000000000000000c03e000000000000000000\
                     03bff8000000000000bff8000000000000bff80000000000003fd00000000000003fe000000000\
                     0000";
-        let state = "4bce11dfb33923d500060a2418202240000000000000002a000000056e616f31004089640000\
-                     000000c02880000000000040408000000000004097700000000000014024000000000000c034\
-                     00000000000040468000000000004054000000000000c0160000000000004028000000000000\
-                     000000000000000701bfe00000000000003fd00000000000004049000000000000";
+        let state = "90120741a118cf2b00060a2418202240000000000000002aedcba98765432110000004e2\
+                     000000056e616f31004089640000000000c0288000000000004040800000000000409770000000\
+                     0000014024000000000000c03400000000000040468000000000004054000000000000c0160000\
+                     000000004028000000000000000000000000000701bfe00000000000003fd00000000000004049\
+                     000000000000";
+        let controller = "5f7db08e1ef7f019000000000000000b00000006666d752d3700000000064e6541536800\
+                          00000000000000290000000000000057c04bc000000000003fc00000000000003fd80000\
+                          000000000000000000000df30000000000000002";
         let episode = "1abc9d632c4dfb0500000000000000090000000a6b69636b2d32303234000000000944524c\
                        2d436f5368000000000300000000000007cf00000138c07a14000000000000000005676f61\
                        6c000140290000000000004008000000000000404b6000000000003f847ae147ae147b3f94\
@@ -487,6 +540,10 @@ mod lcm_gen_known_answers {
         assert_eq!(sample_step().encode().unwrap(), hex(step));
         assert_eq!(sample_state().encode().unwrap(), hex(state));
         assert_eq!(sample_episode().encode().unwrap(), hex(episode));
+        assert_eq!(
+            sample_controller_episode().encode().unwrap(),
+            hex(controller)
+        );
         assert_eq!(WalkCommand::decode(&hex(walk)).unwrap(), sample_command());
         assert_eq!(RobotState::decode(&hex(state)).unwrap(), sample_state());
         assert_eq!(

@@ -1,21 +1,27 @@
 use crate::lcm::fingerprint::{fingerprint, Member};
 use crate::lcm::{LcmError, LcmMessage, LcmReader, LcmWriter};
 
-/// `naodrl.walk_command_t`: a walk velocity command with a time to live.
+/// `naodrl.walk_command_t`: a walk velocity command with a time to live, counted on the
+/// receiver's clock from the moment of receipt (see [`WalkCommand::live_for_us`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WalkCommand {
-    /// Time stamp, us since the Unix epoch.
+    /// The sender's wall clock, us since the Unix epoch: a label for logs, never compared
+    /// with the receiver's clock.
     pub utime: i64,
-    /// Sequence number, +1 per message from one sender.
+    /// Sequence number, +1 per message within one session.
     pub seq: i64,
+    /// The sender's session (boot) id: random and non-zero, new at each start.
+    pub session: i64,
+    /// How old the command's data is when sent, us, measured on the sender's clock.
+    pub age_us: i32,
     /// Forward speed, mm/s.
     pub vx: f64,
     /// Sideways speed, mm/s.
     pub vy: f64,
     /// Turn rate, deg/s.
     pub vtheta: f64,
-    /// Time to live, ms: the command is void after `utime + ttl_ms`.
+    /// Time to live, ms: the command is void `ttl_ms - age_us` after its receipt.
     pub ttl_ms: i32,
 }
 
@@ -24,6 +30,8 @@ impl WalkCommand {
     pub const MEMBERS: &'static [Member] = &[
         Member::scalar("utime", "int64_t"),
         Member::scalar("seq", "int64_t"),
+        Member::scalar("session", "int64_t"),
+        Member::scalar("age_us", "int32_t"),
         Member::scalar("vx", "double"),
         Member::scalar("vy", "double"),
         Member::scalar("vtheta", "double"),
@@ -35,10 +43,11 @@ impl WalkCommand {
         [self.vx, self.vy, self.vtheta]
     }
 
-    /// When the command expires, us since the Unix epoch (saturating).
-    pub fn expires_at_us(&self) -> i64 {
-        self.utime
-            .saturating_add(i64::from(self.ttl_ms).saturating_mul(1000))
+    /// How long the command stays live after its receipt, us: `ttl_ms` less the age it
+    /// already had when sent (never negative). The receiver adds it to its own monotonic
+    /// time of receipt; no two machines' clocks are compared.
+    pub fn live_for_us(&self) -> i64 {
+        (i64::from(self.ttl_ms) * 1000 - i64::from(self.age_us.max(0))).max(0)
     }
 }
 
@@ -49,6 +58,8 @@ impl LcmMessage for WalkCommand {
     fn encode_members(&self, w: &mut LcmWriter) -> Result<(), LcmError> {
         w.put_i64(self.utime);
         w.put_i64(self.seq);
+        w.put_i64(self.session);
+        w.put_i32(self.age_us);
         w.put_f64(self.vx);
         w.put_f64(self.vy);
         w.put_f64(self.vtheta);
@@ -60,6 +71,8 @@ impl LcmMessage for WalkCommand {
         Ok(Self {
             utime: r.get_i64()?,
             seq: r.get_i64()?,
+            session: r.get_i64()?,
+            age_us: r.get_i32()?,
             vx: r.get_f64()?,
             vy: r.get_f64()?,
             vtheta: r.get_f64()?,
