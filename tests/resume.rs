@@ -1,5 +1,6 @@
 //! `naodrl run --resume`: a run killed (SIGKILL) after its first checkpoints ends with the
-//! same `episodes.csv`, byte for byte, as the run that was never stopped.
+//! same `episodes.csv`, byte for byte, as the run that was never stopped; and a resume with
+//! another seed, episode count, scheme list or scenario is refused, saying what differs.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -73,4 +74,64 @@ fn killed_run_resumed_from_checkpoints_equals_the_unbroken_run() {
     let resumed = std::fs::read(broken.join("episodes.csv")).expect("resumed episodes.csv");
     assert_eq!(String::from_utf8_lossy(&whole).lines().count(), 1 + 1600);
     assert!(whole == resumed, "the resumed run's episodes.csv differs");
+}
+
+#[test]
+fn resume_refuses_a_changed_plan_and_says_what_differs() {
+    let s = Scratch::new();
+    let small = |out: &'static str, extra: &[&'static str]| {
+        let mut a = vec![
+            "run",
+            SCENARIO,
+            "--schemes",
+            "Ind",
+            "--runs",
+            "1",
+            "--episodes",
+            "30",
+            "--seed",
+            "3",
+            "--jobs",
+            "1",
+            "--quiet",
+            "--out",
+            out,
+        ];
+        a.extend_from_slice(extra);
+        a
+    };
+    s.run_ok(&small("d", &[]));
+    // The same plan resumes (every run file is reused).
+    s.run_ok(&small("d", &["--resume"]));
+    let refused = |args: Vec<&str>, want: &[&str]| {
+        let out = s.naodrl().args(&args).output().expect("running naodrl");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} was not refused");
+        for w in want {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+    };
+    // clap takes the last of a repeated flag: these override the plan above.
+    refused(
+        small("d", &["--resume", "--seed", "4"]),
+        &["seed: 3 there, 4 now"],
+    );
+    refused(
+        small("d", &["--resume", "--episodes", "40"]),
+        &["episodes: 30 there, 40 now"],
+    );
+    refused(
+        small("d", &["--resume", "--schemes", "Ind,NeASh-SrcHQ"]),
+        &["schemes: Ind there, Ind,NeASh-SrcHQ now"],
+    );
+    // Another scenario content under the same name (its default run count changed).
+    let text = std::fs::read_to_string(SCENARIO).expect("scenario");
+    assert!(text.contains("\nruns = 25\n"));
+    let other = s.write(
+        "other.toml",
+        &text.replace("\nruns = 25\n", "\nruns = 26\n"),
+    );
+    let mut args = small("d", &["--resume"]);
+    args[1] = other.to_str().unwrap();
+    refused(args, &["scenario content (hash)"]);
 }

@@ -7,6 +7,9 @@
 //!   skips jobs that have one);
 //! - `checkpoints/<scheme>-run-<k>.ckpt`: an unfinished job's last checkpoint;
 //! - `policies/<scheme>-run-<k>.policy`: the learned policy of each run;
+//! - `plan.json`: the [`PlanFingerprint`] (scenario, schemes, seed, episodes, binary);
+//!   `--resume` refuses a directory whose fingerprint differs from the plan's, and says what
+//!   differs;
 //! - `episodes.csv`, `curves.csv`, `summary.json`, `summary.md`, `learning-curves.png`.
 //!
 //! Seeds: run k of every scheme sees the same plant seed (common random numbers make the
@@ -28,6 +31,7 @@ use crate::cli::{RunArgs, Via};
 use crate::report::{self, EpisodeRecord, EpisodeWriter, PaperFigures, Summary};
 use crate::scenario::{Scenario, SchemeSpec};
 
+pub use checkpoint::PlanFingerprint;
 pub use job::{run_job, Job, JobOutcome};
 
 /// Everything a run of a scenario needs, after the command line has been applied.
@@ -123,6 +127,19 @@ pub fn run_file(out: &Path, scheme: &str, run: usize) -> PathBuf {
 
 /// Runs a plan and writes its reports.
 pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
+    let fingerprint = PlanFingerprint::of(
+        &plan.scenario,
+        plan.schemes
+            .iter()
+            .map(|&i| plan.scenario.schemes[i].name.clone())
+            .collect(),
+        plan.seed,
+        plan.episodes,
+    )?;
+    if plan.resume {
+        fingerprint.check_resume(&plan.out)?;
+    }
+    fingerprint.write(&plan.out)?;
     let policies = plan.out.join("policies");
     std::fs::create_dir_all(&policies)
         .with_context(|| format!("creating {}", policies.display()))?;
