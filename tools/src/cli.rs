@@ -92,7 +92,7 @@ pub enum Command {
         /// encode (JSON on stdin, LCM bytes on stdout) or decode (the reverse).
         #[arg(value_parser = ["encode", "decode"])]
         direction: String,
-        /// Message type: robot_state, walk_command, step_telemetry, episode_summary.
+        /// Message type: robot_state, walk_command, step_telemetry, episode_summary, controller_episode.
         kind: String,
     },
 }

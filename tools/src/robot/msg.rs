@@ -4,16 +4,17 @@
 use std::io::{Read, Write};
 
 use anyhow::Context;
-use link::{EpisodeSummary, LcmMessage, RobotState, StepTelemetry, WalkCommand};
+use link::{ControllerEpisode, EpisodeSummary, LcmMessage, RobotState, StepTelemetry, WalkCommand};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// The message type names `naodrl msg` takes.
-pub const KINDS: [&str; 4] = [
+pub const KINDS: [&str; 5] = [
     "robot_state",
     "walk_command",
     "step_telemetry",
     "episode_summary",
+    "controller_episode",
 ];
 
 fn encode<M: LcmMessage + DeserializeOwned>(json: &str) -> anyhow::Result<Vec<u8>> {
@@ -33,6 +34,7 @@ pub fn encode_json(kind: &str, json: &str) -> anyhow::Result<Vec<u8>> {
         "walk_command" => encode::<WalkCommand>(json),
         "step_telemetry" => encode::<StepTelemetry>(json),
         "episode_summary" => encode::<EpisodeSummary>(json),
+        "controller_episode" => encode::<ControllerEpisode>(json),
         other => anyhow::bail!("unknown message type {other:?}; one of {KINDS:?}"),
     }
 }
@@ -44,6 +46,7 @@ pub fn decode_bytes(kind: &str, bytes: &[u8]) -> anyhow::Result<String> {
         "walk_command" => decode::<WalkCommand>(bytes),
         "step_telemetry" => decode::<StepTelemetry>(bytes),
         "episode_summary" => decode::<EpisodeSummary>(bytes),
+        "controller_episode" => decode::<ControllerEpisode>(bytes),
         other => anyhow::bail!("unknown message type {other:?}; one of {KINDS:?}"),
     }
 }
@@ -74,13 +77,13 @@ mod tests {
 
     #[test]
     fn json_round_trips_through_lcm_bytes() {
-        let json = r#"{"utime":5,"seq":2,"vx":100.5,"vy":-3.25,"vtheta":1e-3,"ttl_ms":600}"#;
+        let json = r#"{"utime":5,"seq":2,"session":-7,"age_us":40,"vx":100.5,"vy":-3.25,"vtheta":1e-3,"ttl_ms":600}"#;
         let bytes = encode_json("walk_command", json).unwrap();
         assert_eq!(&bytes[..8], &WalkCommand::FINGERPRINT.to_be_bytes());
         let back = decode_bytes("walk_command", &bytes).unwrap();
         assert_eq!(
             back,
-            r#"{"utime":5,"seq":2,"vx":100.5,"vy":-3.25,"vtheta":0.001,"ttl_ms":600}"#
+            r#"{"utime":5,"seq":2,"session":-7,"age_us":40,"vx":100.5,"vy":-3.25,"vtheta":0.001,"ttl_ms":600}"#
         );
     }
 
@@ -88,7 +91,7 @@ mod tests {
     fn unknown_types_members_and_bad_bytes_are_errors() {
         assert!(encode_json("nope", "{}").is_err());
         assert!(encode_json("walk_command", r#"{"utime":5}"#).is_err());
-        let json = r#"{"utime":5,"seq":2,"vx":1,"vy":0,"vtheta":0,"ttl_ms":6,"extra":1}"#;
+        let json = r#"{"utime":5,"seq":2,"session":1,"age_us":0,"vx":1,"vy":0,"vtheta":0,"ttl_ms":6,"extra":1}"#;
         assert!(encode_json("walk_command", json).is_err());
         assert!(decode_bytes("robot_state", &[0; 5]).is_err());
     }
