@@ -2,9 +2,10 @@
 eclipse-zenoh session talking to `naodrl robot` and `naodrl robot-sim`, the ROS 2 Twist
 payload, `naodrl record` logs read by lcm.EventLog, and the loop under loss, jitter and kills.
 
-Every test runs on its own loopback port (the Python session listens there first, so the
-naodrl processes connect to it as clients and it hears everything), and kills what it
-started in a finally block.
+Every test runs on its own loopback port (the Python session listens there first, the
+meeting point; the naodrl processes listen on ports of their own, connect to it and mesh by
+gossip), and kills what it started in a finally block. Keys: naodrl/robot/<id>/... and
+naodrl/run/<id>/....
 """
 
 import glob
@@ -37,7 +38,7 @@ def naodrl_types(tmp_path_factory):
     """The lcm-gen Python classes of controller/link/lcm/*.lcm, as a module namespace."""
     out = tmp_path_factory.mktemp("lcmgen")
     files = sorted(glob.glob(str(ROOT / "controller" / "link" / "lcm" / "*.lcm")))
-    assert len(files) == 4
+    assert len(files) == 5
     subprocess.run([LCM_GEN, "-p", "--ppath", str(out), *files], check=True)
     sys.path.insert(0, str(out))
     import naodrl  # noqa: E402  (generated just now)
@@ -52,13 +53,28 @@ def free_port():
         return s.getsockname()[1]
 
 
+def peer_conf(listen, connect=()):
+    """A peer as naodrl's loopback default makes them: multicast off, multihop gossip on."""
+    return {
+        "mode": "peer",
+        "listen": {"endpoints": list(listen)},
+        "connect": {"endpoints": list(connect), "exit_on_failure": False,
+                    "timeout_ms": 2000},
+        "scouting": {"multicast": {"enabled": False},
+                     "gossip": {"enabled": True, "multihop": True}},
+        "transport": {"link": {"tx": {"lease": 1000, "keep_alive": 4}}},
+    }
+
+
 def listening_session(port):
     """A Python peer listening on the test's private endpoint: the meeting point."""
-    conf = {
-        "mode": "peer",
-        "listen": {"endpoints": [f"tcp/127.0.0.1:{port}"]},
-        "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
-    }
+    conf = peer_conf([f"tcp/127.0.0.1:{port}"])
+    return zenoh.open(zenoh.Config.from_json5(json.dumps(conf)))
+
+
+def joining_session(port):
+    """A Python peer that joins the mesh through the meeting point, like a naodrl process."""
+    conf = peer_conf(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"])
     return zenoh.open(zenoh.Config.from_json5(json.dumps(conf)))
 
 
@@ -110,13 +126,19 @@ def now_us():
     return time.time_ns() // 1000
 
 
-def robot_state(types, seq, robot, rho, gamma, phi, psi, utime=None):
+PY_SESSION = 0x7079  # the Python robot's session id
+
+
+def robot_state(types, seq, robot, rho, gamma, phi, psi, age_us=0, seen=True,
+                session=PY_SESSION):
     m = types.robot_state_t()
-    m.utime = now_us() if utime is None else utime
+    m.utime = now_us()
     m.seq = seq
+    m.session = session
+    m.age_us = age_us
     m.robot_id = robot
     m.rho, m.gamma, m.phi, m.psi = rho, gamma, phi, psi
-    m.ball_seen = True
+    m.ball_seen = seen
     m.odometry = [0.0, 0.0, 0.0]
     m.velocity = [0.0, 0.0, 0.0]
     m.episode = 0
@@ -159,13 +181,15 @@ def scratch(tmp_path):
 
 SAMPLES = {
     "robot_state": {
-        "utime": 1_700_000_000_123_456, "seq": 42, "robot_id": "nao1", "rho": 812.5,
+        "utime": 1_700_000_000_123_456, "seq": 42, "session": -81985529216486896,
+        "age_us": 1250, "robot_id": "nao1", "rho": 812.5,
         "gamma": -12.25, "phi": 33.0, "psi": 1500.0, "ball_seen": True,
         "odometry": [10.0, -20.0, 45.0], "velocity": [80.0, -5.5, 12.0], "episode": 7,
         "done": True, "reward": [-0.5, 0.25, 50.0],
     },
     "walk_command": {
-        "utime": 1_700_000_000_223_456, "seq": 43, "vx": 120.0, "vy": -70.0,
+        "utime": 1_700_000_000_223_456, "seq": 43, "session": 1147797409030816545,
+        "age_us": 310, "vx": 120.0, "vy": -70.0,
         "vtheta": 0.1, "ttl_ms": 600,
     },
     "step_telemetry": {
@@ -177,6 +201,10 @@ SAMPLES = {
         "utime": 9, "run": "r1", "scheme": "CRL", "run_index": -3, "episode": 1999,
         "steps": 77, "ret": -41.5, "end_cause": "goal", "goal": True, "speed_pct": 12.5,
         "fault_pct": 3.0, "fitness": 54.75, "epsilon": 0.01, "beta": 0.0,
+    },
+    "controller_episode": {
+        "utime": 11, "run": "fmu-7", "scheme": "NeASh", "episode": 41, "steps": 87,
+        "ret": -55.5, "epsilon": 0.125, "beta": 0.375, "updates": 3571, "rejected": 2,
     },
 }
 
@@ -253,10 +281,10 @@ def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
     port, d = free_port(), scratch(tmp_path)
     robot = f"py{port}"
     s = listening_session(port)
-    cmds = Inbox(s, f"naodrl/{robot}/cmd/walk")
+    cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
     twists = Inbox(s, f"ros/{robot}/cmd_vel")
-    tele = Inbox(s, f"naodrl/{robot}/telemetry")
-    token = s.liveliness().declare_token(f"naodrl/{robot}/alive/robot")
+    tele = Inbox(s, f"naodrl/run/{robot}/telemetry")
+    token = s.liveliness().declare_token(f"naodrl/robot/{robot}/alive/robot")
     stats = d / "bridge.json"
     p = start(
         ["robot", "--robot", robot, "--endpoint", f"tcp/127.0.0.1:{port}",
@@ -270,7 +298,7 @@ def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
         first = None
         for _ in range(200):
             seq += 1
-            s.put(f"naodrl/{robot}/state", robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+            s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
             first = cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx != 0.0, 0.05)
             if first:
                 break
@@ -285,7 +313,7 @@ def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
         for rho, gamma, phi, psi in cases:
             seq += 1
             before = len(cmds.snapshot())
-            s.put(f"naodrl/{robot}/state",
+            s.put(f"naodrl/robot/{robot}/state",
                   robot_state(T, seq, robot, rho, gamma, phi, psi).encode())
             got = cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
             assert got
@@ -295,16 +323,17 @@ def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
         assert answers == [hq_source(r, g, p_) for r, g, p_, _ in cases]
         assert answers[2] == (120.0, 70.0, 30.0)
 
-        # Bad inputs: a duplicate, an older one, a NaN, an out-of-range, a late one, garbage.
+        # Bad inputs: a duplicate, an older one, a NaN, an out-of-range, one the robot says is
+        # 5 s old, garbage.
         n_before = len(cmds.snapshot())
-        s.put(f"naodrl/{robot}/state", robot_state(T, seq, robot, 500, 0, 0, 1500).encode())
-        s.put(f"naodrl/{robot}/state", robot_state(T, seq - 2, robot, 500, 0, 0, 1500).encode())
-        s.put(f"naodrl/{robot}/state",
+        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq, robot, 500, 0, 0, 1500).encode())
+        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq - 2, robot, 500, 0, 0, 1500).encode())
+        s.put(f"naodrl/robot/{robot}/state",
               robot_state(T, seq + 1, robot, float("nan"), 0, 0, 1500).encode())
-        s.put(f"naodrl/{robot}/state", robot_state(T, seq + 2, robot, 500, 400, 0, 1500).encode())
-        s.put(f"naodrl/{robot}/state",
-              robot_state(T, seq + 3, robot, 500, 0, 0, 1500, utime=now_us() - 5_000_000).encode())
-        s.put(f"naodrl/{robot}/state", b"\x00\x01garbage")
+        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq + 2, robot, 500, 400, 0, 1500).encode())
+        s.put(f"naodrl/robot/{robot}/state",
+              robot_state(T, seq + 3, robot, 500, 0, 0, 1500, age_us=5_000_000).encode())
+        s.put(f"naodrl/robot/{robot}/state", b"\x00\x01garbage")
         time.sleep(0.3)
         # No answer to any of them (the watchdog is 0.8 s away).
         assert len(cmds.snapshot()) == n_before
@@ -327,8 +356,8 @@ def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
             assert tuple(m.action) == hq_source(rho, gamma, phi)
             assert m.scheme == "SrcHQ" and m.n_reward == 3
         # Presence: the bridge's liveliness token is visible.
-        replies = list(s.liveliness().get(f"naodrl/{robot}/alive/bridge", timeout=5.0))
-        assert [str(r.ok.key_expr) for r in replies] == [f"naodrl/{robot}/alive/bridge"]
+        replies = list(s.liveliness().get(f"naodrl/robot/{robot}/alive/bridge", timeout=5.0))
+        assert [str(r.ok.key_expr) for r in replies] == [f"naodrl/robot/{robot}/alive/bridge"]
         assert stop(p) == 0
         st = json.loads(stats.read_text())
         b = st["bridge"]
@@ -353,7 +382,7 @@ def test_killing_the_robot_makes_the_bridge_command_zero_within_its_watchdog(
     robot = f"wd{port}"
     ep = f"tcp/127.0.0.1:{port}"
     s = listening_session(port)
-    cmds = Inbox(s, f"naodrl/{robot}/cmd/walk")
+    cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
     sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
                  "--duration", "60"], d / "sim.err")
     br = start(["robot", "--robot", robot, "--endpoint", ep, "--timeout", "0.6",
@@ -384,7 +413,7 @@ def test_killing_the_bridge_stops_the_robot_within_its_timeout(naodrl_types, tmp
     robot = f"st{port}"
     ep = f"tcp/127.0.0.1:{port}"
     s = listening_session(port)
-    states = Inbox(s, f"naodrl/{robot}/state")
+    states = Inbox(s, f"naodrl/robot/{robot}/state")
     stats = d / "sim.json"
     sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
                  "--timeout", "0.5", "--duration", "60", "--stats", str(stats)], d / "sim.err")
@@ -479,8 +508,8 @@ def test_record_writes_an_lcm_log_that_lcm_eventlog_reads(naodrl_types, tmp_path
         events = list(lcm.EventLog(str(log), "r"))
         assert len(events) == n > 20
         channels = {e.channel for e in events}
-        assert {f"naodrl/{robot}/state", f"naodrl/{robot}/cmd/walk",
-                f"naodrl/{robot}/telemetry"} <= channels
+        assert {f"naodrl/robot/{robot}/state", f"naodrl/robot/{robot}/cmd/walk",
+                f"naodrl/run/{robot}/telemetry"} <= channels
         decoders = {"state": T.robot_state_t, "walk": T.walk_command_t,
                     "telemetry": T.step_telemetry_t}
         for e in events:
@@ -508,8 +537,8 @@ def test_runner_and_controller_fmu_telemetry_reach_a_python_subscriber(
     port = free_port()
     session = listening_session(port)
     try:
-        episodes = Inbox(session, "naodrl/*/episode")
-        steps = Inbox(session, "naodrl/*/telemetry")
+        episodes = Inbox(session, "naodrl/run/*/episode")
+        steps = Inbox(session, "naodrl/run/*/telemetry")
         env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
         out = tmp_path / "run"
         subprocess.run(
@@ -535,7 +564,7 @@ def test_runner_and_controller_fmu_telemetry_reach_a_python_subscriber(
         assert all(0.0 <= t.epsilon <= 1.0 for t in tele)
 
         # The controller FMU alone, telemetry on: every step published under its run id.
-        fmu_steps = Inbox(session, "naodrl/fmu-test/telemetry")
+        fmu_steps = Inbox(session, "naodrl/run/fmu-test/telemetry")
         subprocess.run(
             [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
              "--set", "telemetry=true", "--set", "telemetry_decimation=1",
@@ -547,5 +576,300 @@ def test_runner_and_controller_fmu_telemetry_reach_a_python_subscriber(
             time.sleep(0.05)
         heard = [naodrl_types.step_telemetry_t.decode(b) for _, b in fmu_steps.snapshot()]
         assert len(heard) == 20 and [h.step for h in heard] == list(range(20))
+    finally:
+        session.close()
+
+
+# ---------------------------------------------------------------- restarts, clocks, the ball
+
+
+def session_of(T, b):
+    return T.robot_state_t.decode(b).session
+
+
+def test_either_side_restarted_under_loss_and_jitter_walks_again_within_a_watchdog_period(
+    naodrl_types, tmp_path
+):
+    """Kill and restart the robot three times, then the bridge three times, under 10 % loss
+    and 30 ms jitter: each new side is let in at once (its session id is new, its seq starts
+    again at 1) and the robot walks within one watchdog period (0.8 s) of the new side's
+    first message."""
+    T = naodrl_types
+    port, d = free_port(), scratch(tmp_path)
+    robot = f"rs{port}"
+    ep = f"tcp/127.0.0.1:{port}"
+    s = listening_session(port)
+    states = Inbox(s, f"naodrl/robot/{robot}/state")
+    cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
+    watchdog = 0.8
+
+    def sim(k):
+        return start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
+                      "--loss", "0.1", "--jitter", "0.03", "--seed", str(k),
+                      "--duration", "120"], d / f"sim{k}.err")
+
+    def bridge(k):
+        return start(["robot", "--robot", robot, "--endpoint", ep, "--timeout", str(watchdog),
+                      "--duration", "120", "--stats", str(d / f"bridge{k}.json")],
+                     d / f"bridge{k}.err")
+
+    def walking_after(t0, pred=lambda m: True, timeout=10.0):
+        return states.wait_for(
+            lambda t, b: t > t0 and pred(T.robot_state_t.decode(b))
+            and T.robot_state_t.decode(b).velocity[0] > 0.0, timeout)
+
+    procs = []
+    try:
+        robot_proc = sim(0)
+        br = bridge(0)
+        procs += [robot_proc, br]
+        assert walking_after(0.0, timeout=20), "the loop never walked"
+        delays = []
+        # The robot restarts: a new session, seq 1 again.
+        for k in range(1, 4):
+            robot_proc.send_signal(signal.SIGKILL)
+            robot_proc.wait()
+            killed = time.monotonic()
+            seen = {session_of(T, b) for t, b in states.snapshot()}
+            robot_proc = sim(k)
+            procs.append(robot_proc)
+            first = states.wait_for(lambda t, b: t > killed and session_of(T, b) not in seen, 15)
+            assert first, f"restart {k}: no state from the new robot"
+            sid = session_of(T, first[1])
+            walk = walking_after(first[0], lambda m: m.session == sid)
+            assert walk, f"restart {k}: the new robot never walked"
+            delays.append(("robot", walk[0] - first[0]))
+        # The bridge restarts: the robot stops by itself, then the new bridge is let in.
+        for k in range(1, 4):
+            br.send_signal(signal.SIGKILL)
+            br.wait()
+            killed = time.monotonic()
+            stopped = states.wait_for(
+                lambda t, b: t > killed and T.robot_state_t.decode(b).velocity[0] == 0.0, 10)
+            assert stopped, f"bridge restart {k}: the robot did not stop"
+            old_sessions = {T.walk_command_t.decode(b).session for t, b in cmds.snapshot()}
+            br = bridge(10 + k)
+            procs.append(br)
+            first = cmds.wait_for(
+                lambda t, b: t > stopped[0]
+                and T.walk_command_t.decode(b).session not in old_sessions, 15)
+            assert first, f"bridge restart {k}: no command from the new bridge"
+            walk = walking_after(first[0])
+            assert walk, f"bridge restart {k}: the robot never walked again"
+            delays.append(("bridge", walk[0] - first[0]))
+        print("restart -> walking (s):", [(w, round(x, 3)) for w, x in delays])
+        # The state that shows the walk is sent one control period (0.2 s) after the
+        # command that started it; a period of slack for scheduling.
+        assert all(x < watchdog + 0.2 for _, x in delays), delays
+        assert stop(br) == 0
+        b = json.loads((d / "bridge13.json").read_text())["bridge"]
+        assert b["accepted"] > 0
+    finally:
+        for p in procs:
+            stop(p, signal.SIGKILL)
+        s.close()
+
+
+@pytest.mark.parametrize("skew", [10.0, -10.0])
+def test_the_link_works_with_the_robots_clock_ten_seconds_off(naodrl_types, tmp_path, skew):
+    port, d = free_port(), scratch(tmp_path)
+    robot = f"sk{port}"
+    ep = f"tcp/127.0.0.1:{port}"
+    s = listening_session(port)
+    states = Inbox(s, f"naodrl/robot/{robot}/state")
+    stats, bstats = d / "sim.json", d / "bridge.json"
+    sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--clock-skew", str(skew),
+                 "--episodes", "2", "--duration", "40", "--stats", str(stats)], d / "sim.err")
+    br = start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60",
+                "--stats", str(bstats)], d / "bridge.err")
+    try:
+        sim.wait(timeout=45)
+        assert sim.returncode == 0
+        assert stop(br) == 0
+        st = json.loads(stats.read_text())
+        assert st["stop"] == "done" and st["episodes"] == 2, st
+        assert st["gate"]["expired_on_arrival"] == 0 and st["expired_applied"] == 0
+        assert st["applied_commands"] > 50
+        b = json.loads(bstats.read_text())["bridge"]
+        assert b["late"] == 0 and b["accepted"] > 50
+        # The states really carried the skewed clock.
+        t, raw = states.snapshot()[-1]
+        off = naodrl_types.robot_state_t.decode(raw).utime - now_us()
+        assert abs(off / 1e6 - skew) < 2.0, off
+    finally:
+        stop(sim, signal.SIGKILL)
+        stop(br, signal.SIGKILL)
+        s.close()
+
+
+def test_without_the_ball_the_bridge_turns_to_search_counts_and_does_not_learn(
+    naodrl_types, tmp_path
+):
+    T = naodrl_types
+    port, d = free_port(), scratch(tmp_path)
+    robot = f"bl{port}"
+    s = listening_session(port)
+    cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
+    stats = d / "bridge.json"
+    p = start(["robot", "--robot", robot, "--endpoint", f"tcp/127.0.0.1:{port}", "--learn",
+               "--search-turn", "20", "--stats", str(stats), "--duration", "60"],
+              d / "bridge.err")
+    key = f"naodrl/robot/{robot}/state"
+    try:
+        seq = 0
+        for _ in range(200):
+            seq += 1
+            s.put(key, robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+            if cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx != 0.0, 0.05):
+                break
+        else:
+            pytest.fail("the bridge never answered")
+        answers = []
+        for k in range(5):
+            seq += 1
+            before = len(cmds.snapshot())
+            # Not seen: the observation is stale (NaN here), the safe command answers.
+            s.put(key, robot_state(T, seq, robot, float("nan"), 0, 0, 0, seen=False).encode())
+            assert cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
+            c = T.walk_command_t.decode(cmds.snapshot()[before][1])
+            answers.append((c.vx, c.vy, c.vtheta))
+        assert answers == [(0.0, 0.0, 20.0)] * 5
+        # Seen again: the policy answers.
+        seq += 1
+        before = len(cmds.snapshot())
+        s.put(key, robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+        assert cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
+        assert T.walk_command_t.decode(cmds.snapshot()[before][1]).vx > 0.0
+        assert stop(p) == 0
+        st = json.loads(stats.read_text())
+        assert st["bridge"]["ball_lost"] == 5
+        assert st["bridge"]["invalid"] == 0
+        # The controller saw only the states with the ball in sight, and no update bridged
+        # the five it did not act on.
+        assert st["policy"]["steps"] == st["bridge"]["accepted"] - 5 > 0
+        assert st["policy"]["interruptions"] == 1
+    finally:
+        stop(p, signal.SIGKILL)
+        s.close()
+
+
+# ---------------------------------------------------------------- telemetry and the mesh
+
+
+def test_a_stalled_subscriber_does_not_stall_the_run(naodrl_types, tmp_path):
+    """A subscriber whose callback never returns: the run's telemetry (every step, and the
+    episode summaries) must not slow it down by more than noise."""
+    port = free_port()
+    env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
+    args = [BIN, "run", str(ROOT / "scenarios" / "kicking-2d.toml"), "--schemes", "Ind",
+            "--runs", "1", "--episodes", "1500", "--telemetry", "--telemetry-decimation", "1",
+            "--quiet"]
+
+    def timed(out):
+        t0 = time.monotonic()
+        subprocess.run([*args, "--out", str(out)], env=env, check=True, timeout=300,
+                       capture_output=True)
+        return time.monotonic() - t0
+
+    session = listening_session(port)
+    release = threading.Event()
+    stalled = []
+
+    def stall(sample):
+        stalled.append(1)
+        release.wait(120)
+
+    try:
+        free = Inbox(session, "naodrl/run/**")
+        baseline = timed(tmp_path / "a")
+        assert len(free.snapshot()) > 1000
+        free.sub.undeclare()
+        sub = session.declare_subscriber("naodrl/run/**", stall)
+        t = timed(tmp_path / "b")
+        print(f"run with a free subscriber {baseline:.2f} s, with a stalled one {t:.2f} s")
+        assert stalled, "the stalled subscriber heard nothing"
+        assert t < 2.0 * baseline + 3.0, (baseline, t)
+        release.set()
+        sub.undeclare()
+    finally:
+        release.set()
+        session.close()
+
+
+def test_the_others_stay_connected_when_the_first_process_leaves(naodrl_types, tmp_path):
+    """`naodrl record` starts first and holds the meeting point; robot-sim and the bridge
+    join it. SIGKILL the recorder: the robot keeps walking on the bridge's commands."""
+    T = naodrl_types
+    port, d = free_port(), scratch(tmp_path)
+    robot = f"fl{port}"
+    ep = f"tcp/127.0.0.1:{port}"
+    env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=ep)
+    rec = subprocess.Popen([BIN, "record", "--out", str(d / "x.lcmlog"), "--duration", "60"],
+                           stdout=subprocess.PIPE, stderr=open(d / "rec.err", "wb"), env=env)
+    procs = [rec]
+    obs = None
+    try:
+        time.sleep(1.0)
+        procs.append(start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
+                            "--duration", "60", "--stats", str(d / "sim.json")],
+                           d / "sim.err"))
+        procs.append(start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60"],
+                           d / "bridge.err"))
+        obs = joining_session(port)
+        states = Inbox(obs, f"naodrl/robot/{robot}/state")
+        cmds = Inbox(obs, f"naodrl/robot/{robot}/cmd/walk")
+        assert states.wait_for(lambda t, b: T.robot_state_t.decode(b).velocity[0] > 50, 20)
+        time.sleep(1.0)
+        rec.send_signal(signal.SIGKILL)
+        rec.wait()
+        killed = time.monotonic()
+        # Well past the lease (1 s) and the gate's timeout (0.5 s): still walking.
+        time.sleep(3.0)
+        late = [T.robot_state_t.decode(b) for t, b in states.snapshot() if t > killed + 2.0]
+        assert len(late) >= 3, "the robot's states no longer arrive"
+        assert all(m.velocity[0] > 0 for m in late), [m.velocity for m in late]
+        assert any(t > killed + 2.0 for t, b in cmds.snapshot()), "no commands after the kill"
+        assert "went away" not in (d / "sim.err").read_text()
+    finally:
+        for p in procs:
+            stop(p, signal.SIGKILL)
+        if obs is not None:
+            obs.close()
+
+
+def test_the_controller_fmu_publishes_what_it_knows_of_each_episode(
+    naodrl_types, controller_fmu, tmp_path
+):
+    """The FMU alone with an input CSV that ends an episode twice: one controller_episode_t
+    each, with its steps and return counted, and no goal or end cause made up."""
+    T = naodrl_types
+    port = free_port()
+    session = listening_session(port)
+    try:
+        inbox = Inbox(session, "naodrl/run/fmu-ep/controller")
+        csv_path = tmp_path / "in.csv"
+        rows = ["time,rho,gamma,phi,psi,reward_x,reward_y,reward_theta,done"]
+        for k in range(20):
+            done = "1" if k in (6, 15) else "0"
+            rows.append(f"{k * 0.2:.1f},800,10,-20,1500,-1,-2,-3,{done}")
+        csv_path.write_text("\n".join(rows) + "\n")
+        env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
+        subprocess.run(
+            [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
+             "--input", str(csv_path), "--set", "telemetry=true", "--set", "run_id=fmu-ep",
+             "--out", str(tmp_path / "c.csv")],
+            env=env, check=True, timeout=60, capture_output=True,
+        )
+        deadline = time.monotonic() + 10
+        while len(inbox.snapshot()) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        got = [T.controller_episode_t.decode(b) for _, b in inbox.snapshot()]
+        assert [g.episode for g in got] == [0, 1]
+        assert [g.steps for g in got] == [7, 9]
+        assert [g.ret for g in got] == [-14.0, -18.0]
+        assert all(g.run == "fmu-ep" and g.scheme == "Ind" for g in got)
+        assert got[0].epsilon == 1.0 and got[1].epsilon < 1.0
+        assert got[1].updates > got[0].updates > 0 and got[1].rejected == 0
+        assert not hasattr(got[0], "goal") and not hasattr(got[0], "end_cause")
     finally:
         session.close()
