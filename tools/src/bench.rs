@@ -43,6 +43,11 @@ pub struct BenchReport {
     pub bridge_rtt_p50_us: Option<f64>,
     /// 99th percentile of the same, us.
     pub bridge_rtt_p99_us: Option<f64>,
+    /// Median time a restarted robot (new session, seq again at 1, a state every 20 ms)
+    /// needs from its first state to a walking command, over 20 restarts, ms.
+    pub restart_to_walk_p50_ms: Option<f64>,
+    /// The longest of those restarts, ms.
+    pub restart_to_walk_max_ms: Option<f64>,
 }
 
 /// Median of per-step times (us) over batches of `batch` calls, after `warmup` calls.
@@ -147,10 +152,18 @@ pub fn measure(steps: usize, bridge: bool) -> anyhow::Result<BenchReport> {
             None
         }
     };
-    let rtt = if bridge {
-        Some(link::rtt::measure_bridge_rtt(2000, "tcp/127.0.0.1:27447")?)
+    // A private meeting point, movable for machines where it is taken.
+    let endpoint = std::env::var(crate::robot::ENDPOINT_ENV)
+        .ok()
+        .filter(|e| !e.is_empty())
+        .unwrap_or_else(|| "tcp/127.0.0.1:27447".to_owned());
+    let (rtt, restart) = if bridge {
+        (
+            Some(link::rtt::measure_bridge_rtt(2000, &endpoint)?),
+            Some(link::rtt::measure_restart_to_walk(20, 20, &endpoint)?),
+        )
     } else {
-        None
+        (None, None)
     };
     Ok(BenchReport {
         drl_step_us,
@@ -166,6 +179,8 @@ pub fn measure(steps: usize, bridge: bool) -> anyhow::Result<BenchReport> {
         fmu_over_native: fmu_step_us.map(|f| f / native_step_us),
         bridge_rtt_p50_us: rtt.as_ref().map(|r| r.p50_us),
         bridge_rtt_p99_us: rtt.as_ref().map(|r| r.p99_us),
+        restart_to_walk_p50_ms: restart.as_ref().map(|r| r.p50_us / 1000.0),
+        restart_to_walk_max_ms: restart.as_ref().map(|r| r.max_us / 1000.0),
     })
 }
 
@@ -216,6 +231,14 @@ pub fn bench(json: bool, steps: usize, bridge: bool) -> anyhow::Result<()> {
     println!(
         "  bridge RTT p99          {:>10} us",
         opt(r.bridge_rtt_p99_us)
+    );
+    println!(
+        "  restart to walk p50     {:>10} ms",
+        opt(r.restart_to_walk_p50_ms)
+    );
+    println!(
+        "  restart to walk max     {:>10} ms",
+        opt(r.restart_to_walk_max_ms)
     );
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! Round-trip time through the bridge on loopback, for `naodrl bench`.
+//! Round-trip time through the bridge on loopback, and the time a restarted robot needs to
+//! walk again, for `naodrl bench`.
 //!
 //! A robot-side session publishes a state, the [`Bridge`] (in its own session) answers with
 //! a walk command, and the robot side times the answer. Messages go one at a time; the first
@@ -149,6 +150,106 @@ pub fn measure_bridge_rtt(n: usize, endpoint: &str) -> Result<RttStats, LinkErro
     Ok(RttStats::from_samples(samples))
 }
 
+/// Measures `restarts` robot restarts against one running bridge on the loopback
+/// `endpoint`: each time a new robot session (a new zenoh session, a new session id, seq
+/// again at 1, after the previous one reached seq 100) sends a state every `period_ms`
+/// until a walking command answers it. Returns the times, first state to walking command,
+/// in us.
+pub fn measure_restart_to_walk(
+    restarts: usize,
+    period_ms: u64,
+    endpoint: &str,
+) -> Result<RttStats, LinkError> {
+    let cfg = SessionConfig {
+        endpoint: endpoint.to_owned(),
+        ..SessionConfig::default()
+    };
+    let bridge_side = LinkSession::open(&cfg)?;
+    let robot = format!("restart{}", std::process::id());
+    let config = BridgeConfig {
+        robot: robot.clone(),
+        params: BridgeParams::default(),
+        ros2_twist: None,
+    };
+    let bridge = Bridge::start(&bridge_side, &config, |_: &RobotState| [100.0, 0.0, 0.0])?;
+    let timeout = Duration::from_millis(REPLY_TIMEOUT_MS * 5);
+    let mut samples = Vec::with_capacity(restarts);
+    for _ in 0..restarts {
+        let robot_side = LinkSession::open(&cfg)?;
+        let (tx, rx) = mpsc::channel::<WalkCommand>();
+        let s = robot_side.session();
+        let _sub = s
+            .declare_subscriber(keys::walk_command(&robot)?)
+            .callback(move |sample| {
+                if let Ok(cmd) = WalkCommand::decode(&sample.payload().to_bytes()) {
+                    let _ = tx.send(cmd);
+                }
+            })
+            .wait()
+            .map_err(LinkError::zenoh("declare restart subscriber"))?;
+        let publisher = s
+            .declare_publisher(keys::state(&robot)?)
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::RealTime)
+            .express(true)
+            .wait()
+            .map_err(LinkError::zenoh("declare restart publisher"))?;
+        let mut state = RobotState {
+            session: crate::peer::new_session_id(),
+            robot_id: robot.clone(),
+            rho: 500.0,
+            psi: 1000.0,
+            ball_seen: true,
+            ..RobotState::default()
+        };
+        let t0 = Instant::now();
+        let walked = loop {
+            state.seq += 1;
+            state.utime = now_us();
+            publisher
+                .put(state.encode()?)
+                .wait()
+                .map_err(LinkError::zenoh("put restart state"))?;
+            let next = Instant::now() + Duration::from_millis(period_ms);
+            let answered = loop {
+                match rx.recv_timeout(next.saturating_duration_since(Instant::now())) {
+                    Ok(cmd) if cmd.vx > 0.0 => break true,
+                    Ok(_) => continue,
+                    Err(_) => break false,
+                }
+            };
+            if answered {
+                break Some(t0.elapsed());
+            }
+            if t0.elapsed() > timeout {
+                break None;
+            }
+        };
+        let Some(walked) = walked else {
+            return Err(LinkError::NoReply {
+                timeout_ms: REPLY_TIMEOUT_MS * 5,
+                got: samples.len(),
+                wanted: restarts,
+            });
+        };
+        samples.push(walked.as_secs_f64() * 1e6);
+        // Run on to seq 100, so that the next session starts far below it.
+        while state.seq < 100 {
+            state.seq += 1;
+            publisher
+                .put(state.encode()?)
+                .wait()
+                .map_err(LinkError::zenoh("put restart state"))?;
+        }
+        drop(publisher);
+        // The robot "crashes": its session goes without a word to the bridge.
+        let _ = robot_side.close();
+    }
+    bridge.stop();
+    let _ = bridge_side.close();
+    Ok(RttStats::from_samples(samples))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,6 +262,15 @@ mod tests {
             (100, 50.0, 99.0, 100.0, 50.5)
         );
         assert_eq!(RttStats::from_samples(vec![]), RttStats::default());
+    }
+
+    #[test]
+    fn a_restarted_robot_walks_again_at_once() {
+        let s = measure_restart_to_walk(5, 20, "tcp/127.0.0.1:27462").unwrap();
+        assert_eq!(s.n, 5);
+        // Far inside the watchdog (0.8 s): no restart is locked out.
+        assert!(s.max_us < 800_000.0, "{s:?}");
+        eprintln!("restart to walk: {s:?}");
     }
 
     #[test]
