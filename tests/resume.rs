@@ -79,50 +79,57 @@ fn killed_run_resumed_from_checkpoints_equals_the_unbroken_run() {
 #[test]
 fn resume_refuses_a_changed_plan_and_says_what_differs() {
     let s = Scratch::new();
-    let small = |out: &'static str, extra: &[&'static str]| {
-        let mut a = vec![
+    let plan = |scenario: &str, schemes: &str, episodes: &str, seed: &str, resume: bool| {
+        let mut a: Vec<String> = [
             "run",
-            SCENARIO,
+            scenario,
             "--schemes",
-            "Ind",
+            schemes,
             "--runs",
             "1",
             "--episodes",
-            "30",
+            episodes,
             "--seed",
-            "3",
+            seed,
             "--jobs",
             "1",
             "--quiet",
             "--out",
-            out,
-        ];
-        a.extend_from_slice(extra);
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        a.push(s.join("d").to_str().unwrap().to_owned());
+        if resume {
+            a.push("--resume".into());
+        }
         a
     };
-    s.run_ok(&small("d", &[]));
+    let run = |args: &[String]| s.naodrl().args(args).output().expect("running naodrl");
+    assert!(run(&plan(SCENARIO, "Ind", "30", "3", false))
+        .status
+        .success());
     // The same plan resumes (every run file is reused).
-    s.run_ok(&small("d", &["--resume"]));
-    let refused = |args: Vec<&str>, want: &[&str]| {
-        let out = s.naodrl().args(&args).output().expect("running naodrl");
+    assert!(run(&plan(SCENARIO, "Ind", "30", "3", true))
+        .status
+        .success());
+    let refused = |args: Vec<String>, want: &str| {
+        let out = run(&args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?} was not refused");
-        for w in want {
-            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
-        }
+        assert!(err.contains(want), "{args:?}: {want:?} not in {err}");
     };
-    // clap takes the last of a repeated flag: these override the plan above.
     refused(
-        small("d", &["--resume", "--seed", "4"]),
-        &["seed: 3 there, 4 now"],
+        plan(SCENARIO, "Ind", "30", "4", true),
+        "seed: 3 there, 4 now",
     );
     refused(
-        small("d", &["--resume", "--episodes", "40"]),
-        &["episodes: 30 there, 40 now"],
+        plan(SCENARIO, "Ind", "40", "3", true),
+        "episodes: 30 there, 40 now",
     );
     refused(
-        small("d", &["--resume", "--schemes", "Ind,NeASh-SrcHQ"]),
-        &["schemes: Ind there, Ind,NeASh-SrcHQ now"],
+        plan(SCENARIO, "Ind,NeASh-SrcHQ", "30", "3", true),
+        "schemes: Ind there, Ind,NeASh-SrcHQ now",
     );
     // Another scenario content under the same name (its default run count changed).
     let text = std::fs::read_to_string(SCENARIO).expect("scenario");
@@ -131,7 +138,12 @@ fn resume_refuses_a_changed_plan_and_says_what_differs() {
         "other.toml",
         &text.replace("\nruns = 25\n", "\nruns = 26\n"),
     );
-    let mut args = small("d", &["--resume"]);
-    args[1] = other.to_str().unwrap();
-    refused(args, &["scenario content (hash)"]);
+    refused(
+        plan(other.to_str().unwrap(), "Ind", "30", "3", true),
+        "scenario content (hash)",
+    );
+    // The refused attempts changed nothing: the original plan still resumes.
+    assert!(run(&plan(SCENARIO, "Ind", "30", "3", true))
+        .status
+        .success());
 }

@@ -9,27 +9,31 @@
 //!
 //! # Brief overview
 //!
-//! - Messages: [`RobotState`], [`WalkCommand`], [`StepTelemetry`], [`EpisodeSummary`], all
-//!   [`LcmMessage`]s; decoding errors are [`LcmError`] values, never panics.
+//! - Messages: [`RobotState`], [`WalkCommand`], [`StepTelemetry`], [`EpisodeSummary`],
+//!   [`ControllerEpisode`], all [`LcmMessage`]s; decoding errors are [`LcmError`] values,
+//!   never panics.
 //! - [`lcm`]: the codec and [`lcm::fingerprint`], lcm-gen's hash computed at compile time.
-//! - [`session`]: [`LinkSession::open`] with a [`SessionConfig`] (loopback meeting point
-//!   `tcp/127.0.0.1:7447`, 1 s lease, or a JSON5 file).
+//! - [`session`]: [`LinkSession::open`] with a [`SessionConfig`] (meshed loopback peers that
+//!   meet at `tcp/127.0.0.1:7447` and survive any one leaving, 1 s lease, or a JSON5 file).
 //! - [`keys`]: the key expressions:
-//!   - `naodrl/<robot>/state` ([`RobotState`]), `naodrl/<robot>/cmd/walk` ([`WalkCommand`]);
-//!   - `naodrl/<run>/telemetry` ([`StepTelemetry`]), `naodrl/<run>/episode`
-//!     ([`EpisodeSummary`]);
-//!   - liveliness tokens `naodrl/<robot>/alive/bridge` and `naodrl/<robot>/alive/robot`.
+//!   - `naodrl/robot/<robot>/state` ([`RobotState`]), `naodrl/robot/<robot>/cmd/walk`
+//!     ([`WalkCommand`]);
+//!   - `naodrl/run/<run>/telemetry` ([`StepTelemetry`]), `naodrl/run/<run>/episode`
+//!     ([`EpisodeSummary`]), `naodrl/run/<run>/controller` ([`ControllerEpisode`]);
+//!   - liveliness tokens `naodrl/robot/<robot>/alive/bridge` and `.../alive/robot`.
 //! - [`telemetry::TelemetryPublisher`]: decimated step telemetry and episode summaries.
 //! - [`recorder::Recorder`]: `naodrl/**` into an LCM log file ([`eventlog`]).
 //! - [`bridge`]: [`bridge::BridgeCore`], the pure state machine (policy, clamping to
-//!   [`bridge::WalkLimits`], sequence checks, watchdog, [`bridge::BridgeStats`]), and
+//!   [`bridge::WalkLimits`], session and sequence checks, the ball-lost safe command,
+//!   watchdog on the monotonic clock, [`bridge::BridgeStats`]), and
 //!   [`bridge::Bridge`], its zenoh wiring.
 //! - [`presence::PresenceWatch`]: each side sees the other's liveliness token come and go.
 //! - [`peer::PeerOrder`]: sessions and sequence numbers, so that either side may restart.
 //! - [`gate::RobotCommandGate`]: the robot side stops by itself when commands stop or expire.
 //! - [`impair::Impairer`]: seeded loss, delay, jitter, duplication and reordering for tests.
 //! - [`twist`]: a walk command as a ROS 2 `geometry_msgs/Twist` in CDR.
-//! - [`rtt::measure_bridge_rtt`]: state -> bridge -> command round trips for the bench.
+//! - [`rtt::measure_bridge_rtt`]: state -> bridge -> command round trips for the bench, and
+//!   [`rtt::measure_restart_to_walk`]: how soon a restarted robot walks again.
 //!
 //! # Example
 //!

@@ -1,4 +1,4 @@
-//! Presence: each side of a link declares a liveliness token (`naodrl/<robot>/alive/...`,
+//! Presence: each side of a link declares a liveliness token (`naodrl/robot/<robot>/alive/...`,
 //! see [`keys`](crate::keys)) and watches the other's, so that it can say when the other
 //! comes and goes (a SIGKILLed process's token disappears when its link lease runs out,
 //! about 1 s with the loopback default).
