@@ -1,10 +1,12 @@
 //! Integration tests: one binary, one module per concern.
 //!
 //! - `import`: our importer loads both packed FMUs and steps them like the native models.
-//! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit.
+//! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit, and a
+//!   restore keeps the instance's one telemetry session.
 //! - `reference`: the models still produce their checked-in reference trajectories.
 //! - `runner`: `--via fmu` equals `--via native`, and the same seed gives the same run.
-//! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run.
+//! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run;
+//!   a resume with another plan is refused.
 
 mod import;
 mod reference;

@@ -107,3 +107,51 @@ fn corrupt_serialized_state_is_refused_and_the_instance_keeps_going() {
     );
     assert_eq!(trace(&mut lp, 20).len(), 20 * 13);
 }
+
+/// `fmi2SetFMUstate` restores the controller and keeps the instance's telemetry session: the
+/// hub it publishes to sees one peer, the same one, before and after five restores.
+#[test]
+fn restoring_a_state_keeps_the_one_telemetry_session() {
+    use zenoh::Wait;
+    let hub = link::LinkSession::open(&link::SessionConfig::loopback(27481)).expect("hub");
+    let peers = || -> Vec<String> {
+        let mut z: Vec<String> = hub
+            .session()
+            .info()
+            .peers_zid()
+            .wait()
+            .map(|z| z.to_string())
+            .collect();
+        z.sort();
+        z
+    };
+    let dir = tempfile::tempdir().expect("scratch");
+    let config = dir.path().join("zenoh.json5");
+    std::fs::write(
+        &config,
+        r#"{ mode: "peer", connect: { endpoints: ["tcp/127.0.0.1:27481"] },
+             scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }"#,
+    )
+    .expect("config file");
+    let cp = vec![
+        ("telemetry", Value::Bool(true)),
+        ("run_id", Value::Text("restore-test".into())),
+        ("zenoh_config", Value::Text(config.to_str().unwrap().into())),
+    ];
+    let mut lp = native_loop(&cp, &[("seed", Value::Int(8))]);
+    trace(&mut lp, 20);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let before = peers();
+    assert_eq!(before.len(), 1, "{before:?}");
+    let state = lp.controller.get_state().expect("controller state");
+    let plant = lp.plant.get_state().expect("plant state");
+    let steps = lp.steps;
+    for _ in 0..5 {
+        lp.controller.set_state(&state).expect("set state");
+        lp.plant.set_state(&plant).expect("set state");
+        lp.steps = steps;
+        trace(&mut lp, 5);
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(peers(), before);
+}
