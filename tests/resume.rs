@@ -1,5 +1,6 @@
 //! `naodrl run --resume`: a run killed (SIGKILL) after its first checkpoints ends with the
-//! same `episodes.csv`, byte for byte, as the run that was never stopped.
+//! same `episodes.csv`, byte for byte, as the run that was never stopped; and a resume with
+//! another seed, episode count, scheme list or scenario is refused, saying what differs.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -73,4 +74,76 @@ fn killed_run_resumed_from_checkpoints_equals_the_unbroken_run() {
     let resumed = std::fs::read(broken.join("episodes.csv")).expect("resumed episodes.csv");
     assert_eq!(String::from_utf8_lossy(&whole).lines().count(), 1 + 1600);
     assert!(whole == resumed, "the resumed run's episodes.csv differs");
+}
+
+#[test]
+fn resume_refuses_a_changed_plan_and_says_what_differs() {
+    let s = Scratch::new();
+    let plan = |scenario: &str, schemes: &str, episodes: &str, seed: &str, resume: bool| {
+        let mut a: Vec<String> = [
+            "run",
+            scenario,
+            "--schemes",
+            schemes,
+            "--runs",
+            "1",
+            "--episodes",
+            episodes,
+            "--seed",
+            seed,
+            "--jobs",
+            "1",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        a.push(s.join("d").to_str().unwrap().to_owned());
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let run = |args: &[String]| s.naodrl().args(args).output().expect("running naodrl");
+    assert!(run(&plan(SCENARIO, "Ind", "30", "3", false))
+        .status
+        .success());
+    // The same plan resumes (every run file is reused).
+    assert!(run(&plan(SCENARIO, "Ind", "30", "3", true))
+        .status
+        .success());
+    let refused = |args: Vec<String>, want: &str| {
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} was not refused");
+        assert!(err.contains(want), "{args:?}: {want:?} not in {err}");
+    };
+    refused(
+        plan(SCENARIO, "Ind", "30", "4", true),
+        "seed: 3 there, 4 now",
+    );
+    refused(
+        plan(SCENARIO, "Ind", "40", "3", true),
+        "episodes: 30 there, 40 now",
+    );
+    refused(
+        plan(SCENARIO, "Ind,NeASh-SrcHQ", "30", "3", true),
+        "schemes: Ind there, Ind,NeASh-SrcHQ now",
+    );
+    // Another scenario content under the same name (its default run count changed).
+    let text = std::fs::read_to_string(SCENARIO).expect("scenario");
+    assert!(text.contains("\nruns = 25\n"));
+    let other = s.write(
+        "other.toml",
+        &text.replace("\nruns = 25\n", "\nruns = 26\n"),
+    );
+    refused(
+        plan(other.to_str().unwrap(), "Ind", "30", "3", true),
+        "scenario content (hash)",
+    );
+    // The refused attempts changed nothing: the original plan still resumes.
+    assert!(run(&plan(SCENARIO, "Ind", "30", "3", true))
+        .status
+        .success());
 }
