@@ -159,8 +159,11 @@ fn controller_rejects_a_wrong_scheme_at_initialization() {
     let mut c = fmu.instantiate("bad", false, true).expect("instantiate");
     Slave::setup_experiment(&mut c, 0.0, None).expect("setup");
     c.enter_initialization_mode().expect("enter");
-    c.set_string(&[cvr::SCHEME.0], &["Nope"])
-        .expect("a string parameter");
-    let err = c.exit_initialization_mode().expect_err("an unknown scheme");
-    assert!(format!("{err:?}").contains("Nope"), "{err:?}");
+    // The scheme is an Enumeration: a value that is not one of its items is refused at once.
+    let err = c
+        .set_integer(&[cvr::SCHEME.0], &[9])
+        .expect_err("no scheme has the value 9");
+    assert!(format!("{err:?}").contains("\"scheme\""), "{err:?}");
+    c.exit_initialization_mode()
+        .expect("the instance lives on with its default scheme");
 }

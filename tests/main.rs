@@ -4,10 +4,12 @@
 //! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit.
 //! - `reference`: the models still produce their checked-in reference trajectories.
 //! - `runner`: `--via fmu` equals `--via native`, and the same seed gives the same run.
+//! - `simulate`: `naodrl simulate` on the fmi2 fixture: off-grid stop, discard, String outputs.
 //! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run.
 
 mod import;
 mod reference;
 mod resume;
 mod runner;
+mod simulate;
 mod states;

@@ -20,9 +20,10 @@ use fmi2::{Slave, VarType};
 
 use crate::scenario::Value;
 
-/// Name -> (value reference, type) of one model's variables.
+/// Name -> (value reference, type) of one model's variables, and the items of its
+/// Enumeration variables (so that `scheme = "NeASh"` sets the item's Integer value).
 #[derive(Debug, Clone, Default)]
-pub struct VarMap(HashMap<String, (u32, VarType)>);
+pub struct VarMap(HashMap<String, (u32, VarType)>, HashMap<String, Vec<(String, i32)>>);
 
 impl VarMap {
     /// From a model's own table (the native path).
@@ -30,6 +31,13 @@ impl VarMap {
         VarMap(
             vars.iter()
                 .map(|v| (v.name.clone(), (v.vr, v.var_type)))
+                .collect(),
+            vars.iter()
+                .filter_map(|v| {
+                    let e = v.enumeration.as_ref()?;
+                    let items = (e.items.iter().cloned()).zip(1..).collect();
+                    Some((v.name.clone(), items))
+                })
                 .collect(),
         )
     }
@@ -41,7 +49,29 @@ impl VarMap {
                 .iter()
                 .filter_map(|v| Some((v.name.clone(), (v.value_reference, v.var_type()?))))
                 .collect(),
+            md.variables()
+                .iter()
+                .filter_map(|v| {
+                    let items = md.enumeration_items(v)?;
+                    let items = items.iter().map(|i| (i.name.clone(), i.value)).collect();
+                    Some((v.name.clone(), items))
+                })
+                .collect(),
         )
+    }
+
+    /// The Integer value of item `item` of the Enumeration variable `name`.
+    pub fn item_value(&self, name: &str, item: &str) -> anyhow::Result<i32> {
+        let Some(items) = self.1.get(name) else {
+            bail!("variable {name} is not an Enumeration, so \"{item}\" cannot be set");
+        };
+        match items.iter().find(|(n, _)| n == item) {
+            Some(&(_, value)) => Ok(value),
+            None => {
+                let names: Vec<&str> = items.iter().map(|(n, _)| n.as_str()).collect();
+                bail!("{name} \"{item}\" is not one of {}", names.join(", "))
+            }
+        }
     }
 
     /// The value reference of `name`, which must have type `ty`.
@@ -75,6 +105,9 @@ pub fn set_params(
             (VarType::Integer, Value::Int(x)) => {
                 let x = i32::try_from(*x).map_err(|_| anyhow!("{name} = {x} overflows an i32"))?;
                 slave.set_integer(&[vr], &[x])
+            }
+            (VarType::Integer, Value::Text(item)) => {
+                slave.set_integer(&[vr], &[vars.item_value(name, item)?])
             }
             (VarType::Boolean, Value::Bool(x)) => slave.set_boolean(&[vr], &[*x]),
             (VarType::String, Value::Text(x)) => slave.set_string(&[vr], &[x.as_str()]),

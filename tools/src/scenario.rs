@@ -94,6 +94,15 @@ pub fn find_parameter<'a>(
 /// Checks that `name = value` fits a parameter of `vars`.
 fn check_param(vars: &[Variable], model: &str, name: &str, value: &Value) -> Result<(), String> {
     let var = find_parameter(vars, model, name)?;
+    if let (Some(e), Value::Text(item)) = (&var.enumeration, value) {
+        return match e.value_of(item) {
+            Some(_) => Ok(()),
+            None => Err(format!(
+                "{model} parameter \"{name}\" \"{item}\" is not one of {}",
+                e.items.join(", ")
+            )),
+        };
+    }
     let fits = matches!(
         (var.var_type, value),
         (VarType::Real, Value::Real(_) | Value::Int(_))

@@ -1,7 +1,9 @@
 //! `naodrl simulate`: any FMI 2.0 co-simulation FMU alone, as fmpy's `simulate_fmu` does it:
 //! outputs sampled after initialization and after every step, communication points at
-//! `start + k h`, inputs from a CSV held from one row to the next (our models' inputs are
-//! discrete; a continuous Real input is interpolated linearly, as fmpy does).
+//! `start + k h` (never a running sum) and a last short step to a stop time off that grid,
+//! inputs from a CSV held from one row to the next (our models' inputs are discrete; a
+//! continuous Real input is interpolated linearly, as fmpy does). A discarded step ends the run
+//! at the time the FMU says it reached (`fmi2LastSuccessfulTime`).
 
 use std::io::Write;
 use std::path::Path;
@@ -131,7 +133,14 @@ fn parse_set(spec: &str, vars: &VarMap) -> anyhow::Result<(String, Value)> {
     let bad = || anyhow!("--set {spec}: not a {}", ty.name());
     let value = match ty {
         VarType::Real => Value::Real(text.parse().map_err(|_| bad())?),
-        VarType::Integer => Value::Int(text.parse().map_err(|_| bad())?),
+        // An Enumeration takes its item's name as well as its number.
+        VarType::Integer => match text.parse() {
+            Ok(i) => Value::Int(i),
+            Err(_) => {
+                vars.item_value(name, text)?;
+                Value::Text(text.to_owned())
+            }
+        },
         VarType::Boolean => Value::Bool(match text {
             "true" | "1" => true,
             "false" | "0" => false,
@@ -183,28 +192,84 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
         write!(out, ",{name}")?;
     }
     writeln!(out)?;
-    let n = ((args.stop_time - args.start_time) / h + 1e-9).floor() as u64;
+    let grid = Grid::new(args.start_time, args.stop_time, h);
     let mut t = args.start_time;
-    for k in 0..=n {
-        sample(&mut inst, &outputs, t, &mut out)?;
-        if k == n {
-            break;
-        }
+    sample(&mut inst, &outputs, t, &mut out)?;
+    for k in 1..=grid.points() {
         if let Some(i) = &inputs {
             i.apply(&mut inst, t)?;
         }
-        let next = args.start_time + (k + 1) as f64 * h;
+        let next = grid.time(k);
         if inst.do_step(t, next - t)? == fmi2::StepOutcome::Discarded {
-            eprintln!("the FMU asked to stop at t = {next}");
-            t = next;
-            sample(&mut inst, &outputs, t, &mut out)?;
+            let reached = inst.last_successful_time()?;
+            let why = if inst.terminated()? {
+                "and asks to terminate"
+            } else {
+                "without asking to terminate"
+            };
+            eprintln!(
+                "the FMU discarded the step from t = {t} to {next}: it reached t = {reached} {why}"
+            );
+            sample(&mut inst, &outputs, reached, &mut out)?;
             break;
         }
         t = next;
+        sample(&mut inst, &outputs, t, &mut out)?;
     }
     out.flush()?;
     inst.terminate()?;
     Ok(())
+}
+
+/// The communication points: `start + k h` up to the stop time, and the stop time itself when
+/// it is off that grid (a last, shorter step, as fmpy takes).
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    start: f64,
+    stop: f64,
+    h: f64,
+    /// Full steps that fit (within a tolerance).
+    full: u64,
+    /// A last short step to `stop` follows the full ones.
+    partial: bool,
+}
+
+impl Grid {
+    fn new(start: f64, stop: f64, h: f64) -> Grid {
+        let tol = 1e-9 * stop.abs().max(1.0);
+        let full = ((stop - start) / h + 1e-9).floor() as u64;
+        let partial = start + full as f64 * h < stop - tol;
+        Grid {
+            start,
+            stop,
+            h,
+            full,
+            partial,
+        }
+    }
+
+    /// The number of points after the start.
+    fn points(&self) -> u64 {
+        self.full + u64::from(self.partial)
+    }
+
+    /// Point `k` (1-based).
+    fn time(&self, k: u64) -> f64 {
+        if k > self.full {
+            self.stop
+        } else {
+            self.start + k as f64 * self.h
+        }
+    }
+}
+
+/// A CSV field: quoted (with doubled quotes) when it holds a comma, a quote or a line break.
+fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
+    } else {
+        text.into()
+    }
 }
 
 /// Writes one CSV row of outputs at `t`.
@@ -232,7 +297,10 @@ fn sample(
                 inst.get_boolean(&[*vr], &mut x)?;
                 write!(out, ",{}", u8::from(x[0]))?;
             }
-            VarType::String => write!(out, ",")?,
+            VarType::String => {
+                let x = inst.get_string(&[*vr])?;
+                write!(out, ",{}", csv_field(x.first().map_or("", String::as_str)))?;
+            }
         }
     }
     writeln!(out)?;

@@ -220,6 +220,18 @@ fn component_xml(x: &mut String, c: &Component) -> anyhow::Result<()> {
     );
     for (name, value) in &c.params {
         let var = find_parameter(&c.vars, c.name, name).map_err(anyhow::Error::msg)?;
+        if let (Some(e), Value::Text(item)) = (&var.enumeration, value) {
+            if e.value_of(item).is_none() {
+                bail!("{} {name}: \"{item}\" is not one of {}", c.name, e.items.join(", "));
+            }
+            let _ = writeln!(
+                x,
+                "                  <ssv:Parameter name=\"{}\"><ssv:Enumeration value=\"{}\"/></ssv:Parameter>",
+                escape(name),
+                escape(item)
+            );
+            continue;
+        }
         let _ =
             writeln!(
             x,

@@ -42,6 +42,10 @@ fn real_param(name: &str, vr: fmi2::RealRef, start: f64, description: &str) -> V
         .description(description)
 }
 
+/// The smallest positive double: as a `min` it says "greater than 0" exactly, which is what
+/// the learner accepts for alpha and rho (FMI 2.0 has no exclusive bounds).
+const SMALLEST_POSITIVE: f64 = 5e-324;
+
 const GAIN_NAMES: [&str; 9] = [
     "k_vx_rho",
     "k_vx_gamma",
@@ -68,9 +72,9 @@ fn read_params(v: &Values) -> Result<Params, String> {
         ));
     }
     Ok(Params {
-        task: Task::parse(v.string(TASK))?,
-        scheme: parse_scheme(v.string(SCHEME))?,
-        source: v.string(SOURCE).to_owned(),
+        task: Task::parse(v.item(TASK))?,
+        scheme: parse_scheme(v.item(SCHEME))?,
+        source: v.item(SOURCE).to_owned(),
         alpha: v.real(ALPHA),
         lambda: v.real(LAMBDA),
         gamma: v.real(DISCOUNT),
@@ -111,7 +115,7 @@ impl ControllerModel {
             let decimation = v.integer(TELEMETRY_DECIMATION).max(1) as u32;
             let config =
                 (!v.string(ZENOH_CONFIG).is_empty()).then(|| PathBuf::from(v.string(ZENOH_CONFIG)));
-            Some(Telemetry::open(run, v.string(SCHEME), decimation, config)?)
+            Some(Telemetry::open(run, v.item(SCHEME), decimation, config)?)
         } else {
             None
         };
@@ -189,19 +193,21 @@ impl Model for ControllerModel {
             Variable::integer("rejected", REJECTED.0)
                 .output()
                 .description("steps rejected for non-finite inputs (zero command, no update)"),
-            Variable::string("task", TASK.0)
+            Variable::enumeration("task", TASK.0, "Task", &TASKS)
                 .parameter()
-                .start("kicking")
+                .start_item("kicking")
                 .description("task preset: kicking, dribbling, mountain-car-3d"),
-            Variable::string("scheme", SCHEME.0)
+            Variable::enumeration("scheme", SCHEME.0, "Scheme", &SCHEMES)
                 .parameter()
-                .start("Ind")
+                .start_item("Ind")
                 .description("Ind, CoSh, NeASh, CRL or Src (the source alone)"),
-            Variable::string("source", SOURCE.0)
+            Variable::enumeration("source", SOURCE.0, "Source", &SOURCES)
                 .parameter()
-                .start("kicking-hq")
+                .start_item("kicking-hq")
                 .description("source of knowledge: kicking-hq, kicking-lq, dribbling, linear (the k_* gains), none"),
-            real_param("alpha", ALPHA, 0.2, "learning rate").min(0.0).max(1.0),
+            real_param("alpha", ALPHA, 0.2, "learning rate (0 < alpha <= 1)")
+                .min(SMALLEST_POSITIVE)
+                .max(1.0),
             real_param("lambda", LAMBDA, 0.9, "eligibility trace decay").min(0.0).max(1.0),
             real_param("discount", DISCOUNT, 0.99, "discount factor (the paper's gamma)")
                 .min(0.0)
@@ -214,8 +220,8 @@ impl Model for ControllerModel {
             real_param("beta0", BETA0, 1.0, "initial transfer probability (CoSh, NeASh)")
                 .min(0.0)
                 .max(1.0),
-            real_param("neash_rho", NEASH_RHO, 25.0, "NeASh scale factor: sigma up to range / rho")
-                .min(0.0),
+            real_param("neash_rho", NEASH_RHO, 25.0, "NeASh scale factor: sigma up to range / rho (> 0)")
+                .min(SMALLEST_POSITIVE),
             real_param("q0", Q0, 0.0, "initial Q when paper_q0 is false"),
             Variable::integer("max_episodes", MAX_EPISODES.0)
                 .parameter()
@@ -329,7 +335,14 @@ impl Model for ControllerModel {
         }
     }
 
-    const CAN_SAVE: bool = true;
+    // One decision per communication point, whatever its length: the step size only sets
+    // when the next observation comes.
+    const CAPABILITIES: fmi2::Capabilities = fmi2::Capabilities {
+        variable_step_size: true,
+        get_and_set_state: true,
+        serialize_state: true,
+        only_one_instance_per_process: false,
+    };
 
     fn save(&self) -> Result<Vec<u8>, String> {
         Ok(self.controller.snapshot())

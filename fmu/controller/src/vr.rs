@@ -81,12 +81,19 @@ pub const SYNCHRONIZED: BooleanRef = BooleanRef(3);
 /// Parameter: publish telemetry on zenoh.
 pub const TELEMETRY: BooleanRef = BooleanRef(4);
 
-/// Parameter: task preset.
-pub const TASK: StringRef = StringRef(0);
-/// Parameter: scheme.
-pub const SCHEME: StringRef = StringRef(1);
-/// Parameter: source of knowledge.
-pub const SOURCE: StringRef = StringRef(2);
+/// Parameter: task preset (Enumeration of [`TASKS`]).
+pub const TASK: IntegerRef = IntegerRef(20);
+/// Parameter: scheme (Enumeration of [`SCHEMES`]).
+pub const SCHEME: IntegerRef = IntegerRef(21);
+/// Parameter: source of knowledge (Enumeration of [`SOURCES`]).
+pub const SOURCE: IntegerRef = IntegerRef(22);
+
+/// The items of `task`, in value order (1, 2, ...).
+pub const TASKS: [&str; 3] = ["kicking", "dribbling", "mountain-car-3d"];
+/// The items of `scheme`.
+pub const SCHEMES: [&str; 5] = ["Ind", "CoSh", "NeASh", "CRL", "Src"];
+/// The items of `source`.
+pub const SOURCES: [&str; 5] = ["kicking-hq", "kicking-lq", "dribbling", "linear", "none"];
 /// Parameter: policy file to start from.
 pub const POLICY_IN: StringRef = StringRef(3);
 /// Parameter: policy file written at termination.

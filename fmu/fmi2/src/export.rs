@@ -177,15 +177,27 @@ pub unsafe fn free_instance<M: Model>(c: Component) {
     }));
 }
 
-/// `fmi2SetDebugLogging`.
+/// `fmi2SetDebugLogging`: off, every category (`n = 0`), or the listed ones.
 pub unsafe fn set_debug_logging<M: Model>(
     c: Component,
     on: Boolean,
-    _n: usize,
-    _cats: *const *const c_char,
+    n: usize,
+    cats: *const *const c_char,
 ) -> Status {
-    // SAFETY: forwarded from the master.
-    unsafe { with::<M>(c, |i| i.glue.set_debug_logging(on != 0)) }
+    // SAFETY: forwarded from the master; the array and each string are checked for null.
+    unsafe {
+        with::<M>(c, |i| {
+            let names: Option<Vec<&str>> = slice(cats, n).and_then(|ptrs| {
+                ptrs.iter()
+                    .map(|&p| cstr(p).and_then(|s| s.to_str().ok()))
+                    .collect()
+            });
+            match names {
+                Some(names) => i.glue.set_debug_logging(on != 0, &names),
+                None => null(i, Call::SetDebugLogging, "a category name"),
+            }
+        })
+    }
 }
 
 /// `fmi2SetupExperiment`.

@@ -8,6 +8,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
 use crate::ffi::Status;
+use crate::log::Logger;
 use crate::model::{Environment, LogSink, Model, StepError};
 use crate::state::{Call, Phase};
 use crate::values::Values;
@@ -31,11 +32,16 @@ pub struct Snapshot {
 pub(crate) struct Component<M: Model> {
     pub(crate) name: String,
     resource_dir: Option<PathBuf>,
-    sink: Box<dyn LogSink>,
-    logging_on: bool,
+    sink: Logger,
     phase: Phase,
     pub(crate) values: Values,
     model: Option<M>,
+    /// The model built in Initialization Mode so that outputs read there are the true initial
+    /// values; dropped when a later set changes what it was built from, kept by
+    /// `fmi2ExitInitializationMode` otherwise (so the model is built once in the usual order).
+    preview: Option<M>,
+    /// The first step size, for a model without variable step sizes.
+    fixed_step: Option<f64>,
     time: f64,
     stop_time: Option<f64>,
     terminate_requested: bool,
@@ -78,11 +84,12 @@ impl<M: Model> Component<M> {
         Ok(Component {
             name: name.to_owned(),
             resource_dir,
-            sink,
-            logging_on,
+            sink: Logger::new(sink, logging_on),
             phase: Phase::Instantiated,
             values,
             model: None,
+            preview: None,
+            fixed_step: None,
             time: 0.0,
             stop_time: None,
             terminate_requested: false,
@@ -128,13 +135,19 @@ impl<M: Model> Component<M> {
         Environment {
             resource_dir: self.resource_dir.clone(),
             instance_name: &self.name,
-            sink: &*self.sink,
+            sink: &self.sink,
         }
     }
 
-    pub(crate) fn set_debug_logging(&mut self, on: bool) -> Status {
-        self.logging_on = on;
-        Status::Ok
+    /// `fmi2SetDebugLogging` over the categories of `<LogCategories>`.
+    pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
+        if let Err(s) = self.check(Call::SetDebugLogging) {
+            return s;
+        }
+        match self.sink.set(on, categories) {
+            Ok(()) => Status::Ok,
+            Err(e) => self.fail(Call::SetDebugLogging, Status::Error, &e),
+        }
     }
 
     pub(crate) fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
@@ -175,12 +188,10 @@ impl<M: Model> Component<M> {
         if let Err(s) = self.check(call) {
             return s;
         }
-        let built = self.guarded(|c| {
-            let mut values = c.values.clone();
-            let model = M::new(&mut values, &c.env())?;
-            c.values = values;
-            Ok(model)
-        });
+        let built = match self.preview.take() {
+            Some(model) => Ok(model),
+            None => self.build(),
+        };
         match built {
             Ok(m) => {
                 self.model = Some(m);
@@ -191,6 +202,36 @@ impl<M: Model> Component<M> {
                 self.phase = Phase::Error;
                 self.fail(call, Status::Error, &e)
             }
+        }
+    }
+
+    /// Builds the model from the values set so far; on success the values hold its initial
+    /// outputs.
+    fn build(&mut self) -> Result<M, String> {
+        self.guarded(|c| {
+            let mut values = c.values.clone();
+            let model = M::new(&mut values, &c.env())?;
+            c.values = values;
+            Ok(model)
+        })
+    }
+
+    /// In Initialization Mode, makes the outputs the model's initial values for the
+    /// parameters and inputs set so far (`initial = calculated` outputs are InitialUnknowns).
+    fn preview_outputs(&mut self, call: Call) -> Result<(), Status> {
+        if self.phase != Phase::InitializationMode || self.preview.is_some() {
+            return Ok(());
+        }
+        match self.build() {
+            Ok(model) => {
+                self.preview = Some(model);
+                Ok(())
+            }
+            Err(e) => Err(self.fail(
+                call,
+                Status::Error,
+                &format!("the initial outputs cannot be computed yet: {e}"),
+            )),
         }
     }
 
@@ -215,6 +256,23 @@ impl<M: Model> Component<M> {
                 Status::Error,
                 &format!("communicationStepSize {h} must be positive"),
             );
+        }
+        if !M::CAPABILITIES.variable_step_size {
+            match self.fixed_step {
+                Some(fixed) if !close(h, fixed) => {
+                    return self.fail(
+                        call,
+                        Status::Error,
+                        &format!(
+                            "communicationStepSize {h} differs from the first step {fixed}: \
+                             this model needs a fixed step \
+                             (canHandleVariableCommunicationStepSize=false)"
+                        ),
+                    )
+                }
+                Some(_) => {}
+                None => self.fixed_step = Some(h),
+            }
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop && !close(t + h, stop) {
@@ -253,6 +311,19 @@ impl<M: Model> Component<M> {
                     &format!("the model asks to terminate: {why}"),
                 )
             }
+            Err(StepError::StopAt { at, why }) => {
+                self.time = if at.is_finite() { at.clamp(t, t + h) } else { t };
+                self.terminate_requested = true;
+                self.phase = Phase::StepFailed;
+                self.fail(
+                    call,
+                    Status::Discard,
+                    &format!(
+                        "the model stopped at t = {} and asks to terminate: {why}",
+                        self.time
+                    ),
+                )
+            }
             Err(StepError::Fail(why)) => {
                 self.phase = Phase::Error;
                 self.fail(call, Status::Error, &why)
@@ -286,6 +357,8 @@ impl<M: Model> Component<M> {
             return s;
         }
         self.model = None;
+        self.preview = None;
+        self.fixed_step = None;
         self.phase = Phase::Instantiated;
         self.time = 0.0;
         self.stop_time = None;
@@ -308,7 +381,11 @@ impl<M: Model> Component<M> {
         }
         let initialized = self.phase.initialized();
         match f(&mut self.values, initialized) {
-            Ok(()) => Status::Ok,
+            Ok(()) => {
+                // What the preview was built from has changed.
+                self.preview = None;
+                Status::Ok
+            }
             Err(e) => self.fail(call, Status::Error, &e),
         }
     }
@@ -316,11 +393,14 @@ impl<M: Model> Component<M> {
     /// Shared prologue of the getters.
     #[inline]
     pub(crate) fn get_with(
-        &self,
+        &mut self,
         call: Call,
         f: impl FnOnce(&Values) -> Result<(), String>,
     ) -> Status {
         if let Err(s) = self.check(call) {
+            return s;
+        }
+        if let Err(s) = self.preview_outputs(call) {
             return s;
         }
         match f(&self.values) {
@@ -329,8 +409,17 @@ impl<M: Model> Component<M> {
         }
     }
 
+    /// `fmi2SetReal`: a non-finite input is stored and answered with `fmi2Warning`.
     pub(crate) fn set_reals(&mut self, vrs: &[u32], xs: &[f64]) -> Status {
-        self.set_with(Call::SetReal, |v, init| v.set_reals_checked(vrs, xs, init))
+        let mut warning = None;
+        let status = self.set_with(Call::SetReal, |v, init| {
+            warning = v.set_reals_checked(vrs, xs, init)?;
+            Ok(())
+        });
+        match warning {
+            Some(w) if status == Status::Ok => self.fail(Call::SetReal, Status::Warning, &w),
+            _ => status,
+        }
     }
     pub(crate) fn set_integers(&mut self, vrs: &[u32], xs: &[i32]) -> Status {
         self.set_with(Call::SetInteger, |v, init| {
@@ -347,13 +436,13 @@ impl<M: Model> Component<M> {
             v.set_strings_checked(vrs, xs, init)
         })
     }
-    pub(crate) fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Status {
+    pub(crate) fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         self.get_with(Call::GetReal, |v| v.get_reals(vrs, out))
     }
-    pub(crate) fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> Status {
+    pub(crate) fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
         self.get_with(Call::GetInteger, |v| v.get_integers(vrs, out))
     }
-    pub(crate) fn get_booleans(&self, vrs: &[u32], put: impl FnMut(usize, bool)) -> Status {
+    pub(crate) fn get_booleans(&mut self, vrs: &[u32], put: impl FnMut(usize, bool)) -> Status {
         self.get_with(Call::GetBoolean, |v| v.get_booleans(vrs, put))
     }
 
@@ -363,14 +452,26 @@ impl<M: Model> Component<M> {
     }
 
     fn no_state(&self, call: Call) -> Option<Status> {
-        if M::CAN_SAVE {
-            return self.check(call).err();
-        }
-        Some(self.fail(
+        let caps = M::CAPABILITIES;
+        let serializing = matches!(
             call,
-            Status::Error,
-            "not allowed: the model does not support FMU states (canGetAndSetFMUstate=false)",
-        ))
+            Call::SerializeFmuState | Call::DeSerializeFmuState | Call::SerializedFmuStateSize
+        );
+        if !caps.get_and_set_state {
+            return Some(self.fail(
+                call,
+                Status::Error,
+                "not allowed: the model does not support FMU states (canGetAndSetFMUstate=false)",
+            ));
+        }
+        if serializing && !caps.serialize_state {
+            return Some(self.fail(
+                call,
+                Status::Error,
+                "not allowed: the model cannot serialize FMU states (canSerializeFMUstate=false)",
+            ));
+        }
+        self.check(call).err()
     }
 
     pub(crate) fn get_state(&mut self) -> Result<Snapshot, Status> {

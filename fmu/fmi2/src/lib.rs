@@ -10,7 +10,9 @@
 //!   [`export_fmu!`] once in a `cdylib`. The glue owns the [`Values`], enforces the state machine
 //!   ([`Phase`], [`Call`]), validates every set (causality, NaN, min/max, unknown value
 //!   references) and answers misuse with `fmi2Error` and a logged message; no panic crosses the C
-//!   boundary.
+//!   boundary. A model declares what it can do in [`Capabilities`]; Enumeration variables
+//!   ([`Variable::enumeration`], read back with [`Values::item`]) get their `TypeDefinitions`.
+//!   In Initialization Mode the outputs read are the model's initial values for what was set.
 //! - [`model_description`] writes `modelDescription.xml` from the same table;
 //!   [`ModelDescription::parse`] reads one back, leniently.
 //! - [`package::write_fmu`] zips description, binary and resources into an `.fmu`.
@@ -54,13 +56,15 @@
 //! let mut sim = NativeInstance::<Integrator>::new("i", None)?;
 //! sim.setup_experiment(0.0, None)?;
 //! sim.enter_initialization_mode()?;
+//! assert!(sim.set_real(&[K.0], &[f64::NAN]).is_err(), "a NaN parameter is refused");
 //! sim.exit_initialization_mode()?;
 //! sim.set_real(&[U.0], &[1.5])?;
 //! sim.do_step(0.0, 0.5)?;
 //! let mut y = [0.0];
 //! sim.get_real(&[Y.0], &mut y)?;
 //! assert_eq!(y, [1.5]);
-//! assert!(sim.set_real(&[U.0], &[f64::NAN]).is_err());
+//! // A NaN input is accepted with fmi2Warning and reaches the model, whose guard handles it.
+//! sim.set_real(&[U.0], &[f64::NAN])?;
 //! assert!(fmi2::model_description::<Integrator>()?.contains("<Unknown index=\"3\"/>"));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -71,6 +75,7 @@ pub mod export;
 pub mod ffi;
 mod glue;
 mod import;
+mod log;
 mod macros;
 mod md_read;
 mod md_write;
@@ -87,13 +92,14 @@ pub use ffi::Status;
 pub use glue::{resource_path, Snapshot};
 pub use import::{Fmu, Instance, StateHandle};
 pub use md_read::{
-    CoSimulation, DefaultExperimentXml, ModelDescription, ModelStructure, ModelVariables,
-    ParseError, ScalarVariable, TypeAttributes, UnitDefinitions, UnitXml, Unknown, Unknowns,
+    CoSimulation, DefaultExperimentXml, EnumerationXml, ItemXml, ModelDescription, ModelStructure,
+    ModelVariables, ParseError, ScalarVariable, SimpleType, TypeAttributes, TypeDefinitions,
+    UnitDefinitions, UnitXml, Unknown, Unknowns,
 };
 pub use md_write::{model_description, TableError};
-pub use model::{DefaultExperiment, Environment, Model, ModelInfo, StepError};
+pub use model::{Capabilities, DefaultExperiment, Environment, Model, ModelInfo, StepError};
 pub use native::NativeInstance;
 pub use slave::{Slave, StepOutcome};
 pub use state::{Call, Phase};
 pub use values::{BooleanRef, IntegerRef, RealRef, StringRef, Values, MAX_VALUE_REFERENCE};
-pub use variable::{Causality, Initial, Start, VarType, Variability, Variable};
+pub use variable::{Causality, EnumType, Initial, Start, VarType, Variability, Variable};

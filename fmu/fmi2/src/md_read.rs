@@ -35,6 +35,9 @@ pub struct ModelDescription {
     /// `UnitDefinitions`.
     #[serde(rename = "UnitDefinitions", default)]
     pub unit_definitions: UnitDefinitions,
+    /// `TypeDefinitions` (the Enumeration types are read).
+    #[serde(rename = "TypeDefinitions", default)]
+    pub type_definitions: TypeDefinitions,
     /// `DefaultExperiment`.
     #[serde(rename = "DefaultExperiment", default)]
     pub default_experiment: Option<DefaultExperimentXml>,
@@ -79,6 +82,44 @@ pub struct UnitXml {
     pub name: String,
 }
 
+/// `TypeDefinitions`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+pub struct TypeDefinitions {
+    /// The `SimpleType`s.
+    #[serde(rename = "SimpleType", default)]
+    pub simple_types: Vec<SimpleType>,
+}
+
+/// A `SimpleType`; only an Enumeration's items are read.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct SimpleType {
+    /// `name`, what a variable's `declaredType` refers to.
+    #[serde(rename = "@name")]
+    pub name: String,
+    /// The `Enumeration` element, for an enumeration type.
+    #[serde(rename = "Enumeration", default)]
+    pub enumeration: Option<EnumerationXml>,
+}
+
+/// The `Enumeration` of a `SimpleType`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+pub struct EnumerationXml {
+    /// Its items.
+    #[serde(rename = "Item", default)]
+    pub items: Vec<ItemXml>,
+}
+
+/// An `Item` of an enumeration type.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ItemXml {
+    /// `name`.
+    #[serde(rename = "@name")]
+    pub name: String,
+    /// `value`, the Integer a master sets for this item.
+    #[serde(rename = "@value")]
+    pub value: i32,
+}
+
 /// `DefaultExperiment`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[allow(missing_docs)]
@@ -113,6 +154,8 @@ pub struct TypeAttributes {
     pub min: Option<String>,
     #[serde(rename = "@max", default)]
     pub max: Option<String>,
+    #[serde(rename = "@declaredType", default)]
+    pub declared_type: Option<String>,
 }
 
 /// A `ScalarVariable`.
@@ -226,6 +269,18 @@ impl ModelDescription {
         self.variables().iter().find(|v| v.name == name)
     }
 
+    /// The items of an Enumeration variable's declared type (`None` for any other variable).
+    pub fn enumeration_items(&self, var: &ScalarVariable) -> Option<&[ItemXml]> {
+        let declared = var.enumeration.as_ref()?.declared_type.as_deref()?;
+        self.type_definitions
+            .simple_types
+            .iter()
+            .find(|t| t.name == declared)?
+            .enumeration
+            .as_ref()
+            .map(|e| e.items.as_slice())
+    }
+
     /// The variables listed in `ModelStructure/Outputs`, in their order.
     pub fn outputs(&self) -> Vec<&ScalarVariable> {
         let vars = self.variables();
@@ -265,6 +320,26 @@ mod tests {
         assert_eq!(u.attributes().unwrap().start.as_deref(), Some("1.5"));
         assert_eq!(md.outputs()[0].name, "y");
         assert_eq!(md.variable("y").unwrap().var_type(), Some(VarType::Integer));
+    }
+
+    #[test]
+    fn enumeration_items_come_from_the_declared_type() {
+        let xml = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{1}">
+  <TypeDefinitions>
+    <SimpleType name="Other"><Real/></SimpleType>
+    <SimpleType name="Mode"><Enumeration><Item name="off" value="1"/><Item name="on" value="2"/></Enumeration></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="m" valueReference="0" causality="parameter" variability="fixed"><Enumeration declaredType="Mode" start="2"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="1" causality="parameter" variability="fixed"><Integer start="2"/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+        let md = ModelDescription::parse(xml).unwrap();
+        let m = md.variable("m").unwrap();
+        assert_eq!(m.var_type(), Some(VarType::Integer));
+        let items = md.enumeration_items(m).unwrap();
+        assert_eq!((items[1].name.as_str(), items[1].value), ("on", 2));
+        assert_eq!(md.enumeration_items(md.variable("k").unwrap()), None);
     }
 
     #[test]

@@ -76,7 +76,14 @@ fn variable_xml(out: &mut String, v: &Variable) {
     if let Some(i) = v.initial {
         let _ = write!(out, " initial=\"{}\"", i.name());
     }
-    let _ = write!(out, ">\n      <{}", v.var_type.name());
+    let element = match &v.enumeration {
+        Some(_) => "Enumeration",
+        None => v.var_type.name(),
+    };
+    let _ = write!(out, ">\n      <{element}");
+    if let Some(e) = &v.enumeration {
+        let _ = write!(out, " declaredType=\"{}\"", escape(&e.name));
+    }
     if let Some(u) = &v.unit {
         let _ = write!(out, " unit=\"{}\"", escape(u));
     }
@@ -85,7 +92,7 @@ fn variable_xml(out: &mut String, v: &Variable) {
             (Some(x), crate::VarType::Real) => {
                 let _ = write!(out, " {name}=\"{x:?}\"");
             }
-            (Some(x), crate::VarType::Integer) => {
+            (Some(x), crate::VarType::Integer) if v.enumeration.is_none() => {
                 let _ = write!(
                     out,
                     " {name}=\"{}\"",
@@ -133,16 +140,19 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
         escape(&info.version),
         escape(&info.generation_tool),
     );
+    let caps = M::CAPABILITIES;
     let _ = writeln!(
         out,
         "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
-         canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" \
+         canHandleVariableCommunicationStepSize=\"{}\" canInterpolateInputs=\"false\" \
          maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
-         canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
+         canBeInstantiatedOnlyOncePerProcess=\"{}\" canNotUseMemoryManagementFunctions=\"true\" \
          canGetAndSetFMUstate=\"{}\" canSerializeFMUstate=\"{}\" providesDirectionalDerivative=\"false\"/>",
         escape(&info.identifier),
-        b(M::CAN_SAVE),
-        b(M::CAN_SAVE),
+        b(caps.variable_step_size),
+        b(caps.only_one_instance_per_process),
+        b(caps.get_and_set_state),
+        b(caps.get_and_set_state && caps.serialize_state),
     );
     let mut units: Vec<&str> = vars.iter().filter_map(|v| v.unit.as_deref()).collect();
     units.sort_unstable();
@@ -165,11 +175,38 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
         }
         out.push_str("  </UnitDefinitions>\n");
     }
-    out.push_str(
-        "  <LogCategories>\n    <Category name=\"logStatusError\" description=\"Errors\"/>\n    \
-         <Category name=\"logStatusWarning\" description=\"Warnings\"/>\n    \
-         <Category name=\"logModel\" description=\"Messages of the model\"/>\n  </LogCategories>\n",
-    );
+    let mut enums: Vec<&crate::EnumType> = vars.iter().filter_map(|v| v.enumeration.as_ref()).collect();
+    enums.sort_by(|a, b| a.name.cmp(&b.name));
+    enums.dedup_by(|a, b| a.name == b.name);
+    if !enums.is_empty() {
+        out.push_str("  <TypeDefinitions>\n");
+        for e in enums {
+            let _ = writeln!(
+                out,
+                "    <SimpleType name=\"{}\">\n      <Enumeration>",
+                escape(&e.name)
+            );
+            for (k, item) in e.items.iter().enumerate() {
+                let _ = writeln!(
+                    out,
+                    "        <Item name=\"{}\" value=\"{}\"/>",
+                    escape(item),
+                    k + 1
+                );
+            }
+            out.push_str("      </Enumeration>\n    </SimpleType>\n");
+        }
+        out.push_str("  </TypeDefinitions>\n");
+    }
+    out.push_str("  <LogCategories>\n");
+    for (name, description) in crate::log::CATEGORIES {
+        let _ = writeln!(
+            out,
+            "    <Category name=\"{name}\" description=\"{}\"/>",
+            escape(description)
+        );
+    }
+    out.push_str("  </LogCategories>\n");
     if let Some(d) = info.default_experiment {
         let _ = writeln!(
             out,
@@ -199,13 +236,19 @@ pub fn model_description<M: Model>() -> Result<String, TableError> {
         })
         .map(|(i, _)| i + 1)
         .collect();
-    for (tag, list) in [("Outputs", outputs), ("InitialUnknowns", initial_unknowns)] {
+    // In co-simulation an output is computed in fmi2DoStep and no output depends directly on
+    // an input within a step: `dependencies=""` says so, so masters see no algebraic loop. The
+    // initial unknowns keep the default (they may depend on every parameter).
+    for (tag, list, deps) in [
+        ("Outputs", outputs, " dependencies=\"\""),
+        ("InitialUnknowns", initial_unknowns, ""),
+    ] {
         if list.is_empty() {
             continue;
         }
         let _ = writeln!(out, "    <{tag}>");
         for i in list {
-            let _ = writeln!(out, "      <Unknown index=\"{i}\"/>");
+            let _ = writeln!(out, "      <Unknown index=\"{i}\"{deps}/>");
         }
         let _ = writeln!(out, "    </{tag}>");
     }

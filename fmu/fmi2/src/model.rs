@@ -54,12 +54,47 @@ impl Environment<'_> {
     }
 }
 
+/// What a model's code can do, declared by the model and written to the `<CoSimulation>`
+/// element; the glue enforces each flag, so the XML never promises more than the code does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Capabilities {
+    /// `canHandleVariableCommunicationStepSize`: `do_step` takes any positive step. Without
+    /// it the glue rejects a step that differs from the first one.
+    pub variable_step_size: bool,
+    /// `canGetAndSetFMUstate`: the model implements [`Model::save`] and [`Model::load`].
+    pub get_and_set_state: bool,
+    /// `canSerializeFMUstate`: saved states may be turned into bytes and back (needs
+    /// `get_and_set_state`).
+    pub serialize_state: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`: the model keeps process-wide state.
+    pub only_one_instance_per_process: bool,
+}
+
+impl Capabilities {
+    /// A fixed-step model without FMU states, which may be instantiated many times.
+    pub const MINIMAL: Capabilities = Capabilities {
+        variable_step_size: false,
+        get_and_set_state: false,
+        serialize_state: false,
+        only_one_instance_per_process: false,
+    };
+}
+
 /// Why a step did not complete.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum StepError {
     /// The model asks to end the simulation: `fmi2Discard`, and
     /// `fmi2GetBooleanStatus(fmi2Terminated)` answers true.
     Terminate(String),
+    /// The model could not pass time `at` inside the step (an event it stops at) and asks to
+    /// end the simulation: `fmi2Discard`, and `fmi2GetRealStatus(fmi2LastSuccessfulTime)`
+    /// answers `at`.
+    StopAt {
+        /// The time reached, within the step.
+        at: f64,
+        /// Why.
+        why: String,
+    },
     /// The step failed: `fmi2Error`; only reset or free are useful afterwards.
     Fail(String),
 }
@@ -85,9 +120,8 @@ pub trait Model: Sized + Send + 'static {
         Ok(())
     }
 
-    /// Whether the model implements [`Model::save`] and [`Model::load`]; it makes the FMU state
-    /// functions work and sets `canGetAndSetFMUstate` and `canSerializeFMUstate`.
-    const CAN_SAVE: bool = false;
+    /// What the model can do ([`Capabilities::MINIMAL`] unless it says more).
+    const CAPABILITIES: Capabilities = Capabilities::MINIMAL;
 
     /// The model's internal state as bytes (the glue saves the [`Values`] itself).
     fn save(&self) -> Result<Vec<u8>, String> {

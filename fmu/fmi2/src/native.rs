@@ -228,6 +228,15 @@ impl<M: Model> Slave for NativeInstance<M> {
         let s = self.glue.get_booleans(vrs, |i, b| out[i] = b);
         self.ok(Call::GetBoolean, s)
     }
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, CallError> {
+        NativeInstance::get_string(self, vrs)
+    }
+    fn terminated(&mut self) -> Result<bool, CallError> {
+        Ok(self.glue.terminate_requested())
+    }
+    fn last_successful_time(&mut self) -> Result<f64, CallError> {
+        Ok(self.glue.time())
+    }
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, CallError> {
         match self.glue.do_step(t, h) {
             Status::Discard => Ok(StepOutcome::Discarded),

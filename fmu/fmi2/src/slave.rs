@@ -37,6 +37,14 @@ pub trait Slave {
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError>;
     /// `fmi2GetBoolean`.
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError>;
+    /// `fmi2GetString`.
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, CallError>;
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: after a discarded step, whether the slave asks
+    /// to end the simulation.
+    fn terminated(&mut self) -> Result<bool, CallError>;
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: after a discarded step, the time the slave
+    /// actually reached.
+    fn last_successful_time(&mut self) -> Result<f64, CallError>;
     /// `fmi2DoStep` from `t` to `t + h`.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, CallError>;
     /// `fmi2GetFMUstate` + `fmi2SerializeFMUstate`: a checkpoint as bytes.

@@ -152,6 +152,19 @@ impl Values {
             .slot(VarType::Boolean, h.0)
             .is_some_and(|s| self.booleans[s])
     }
+    /// The item name of an Enumeration variable's value ("" for a handle that is not an
+    /// Enumeration in the table, or a value that is not one of its items).
+    pub fn item(&self, h: IntegerRef) -> &str {
+        let Some(s) = self.table.slot(VarType::Integer, h.0) else {
+            return "";
+        };
+        let var = &self.table.vars[self.table.var_of[1][s] as usize];
+        var.enumeration
+            .as_ref()
+            .and_then(|e| e.item(self.integers[s]))
+            .unwrap_or("")
+    }
+
     /// A String value ("" for a handle that is not in the table).
     pub fn string(&self, h: StringRef) -> &str {
         self.table
@@ -233,29 +246,41 @@ impl Values {
     }
 
     /// The glue's checked Real set: all elements are validated before any is stored.
+    /// Checks and stores Real values. A non-finite value is an error for a parameter; for an
+    /// input it is stored and reported back as a warning, so the model's own guard (the
+    /// controller's rejection, the plant's action fault) sees it and nothing is lost.
     pub(crate) fn set_reals_checked(
         &mut self,
         vrs: &[u32],
         xs: &[f64],
         initialized: bool,
-    ) -> Result<(), String> {
+    ) -> Result<Option<String>, String> {
+        let mut warning = None;
         for (&vr, &x) in vrs.iter().zip(xs) {
             let (_, v) = self.check_settable(VarType::Real, vr, initialized)?;
-            if !x.is_finite() {
+            if x.is_finite() {
+                Self::check_range(v, x)?;
+            } else if v.causality == crate::Causality::Input {
+                warning.get_or_insert_with(|| {
+                    format!(
+                        "value {x} for input \"{}\" (vr {vr}) is not finite; the model is \
+                         stepped with it and handles it as a fault",
+                        v.name
+                    )
+                });
+            } else {
                 return Err(format!(
                     "value {x} for variable \"{}\" (vr {vr}) is not finite",
                     v.name
                 ));
             }
-            Self::check_range(v, x)?;
         }
         for (&vr, &x) in vrs.iter().zip(xs) {
             self.set_real(RealRef(vr), x);
         }
-        Ok(())
+        Ok(warning)
     }
 
-    /// The glue's checked Integer set.
     pub(crate) fn set_integers_checked(
         &mut self,
         vrs: &[u32],
@@ -451,15 +476,18 @@ mod tests {
             .unwrap_err();
         assert!(e.contains("\"k\" (vr 0)") && e.contains("outside"), "{e}");
         assert_eq!(v.real(RealRef(7)), 0.0, "nothing stored on error");
-        let e = v.set_reals_checked(&[7], &[f64::NAN], false).unwrap_err();
+        let e = v.set_reals_checked(&[0], &[f64::NAN], false).unwrap_err();
         assert!(e.contains("not finite"), "{e}");
+        let w = v.set_reals_checked(&[7], &[f64::NAN], false).unwrap();
+        assert!(w.is_some_and(|w| w.contains("input \"u\"")));
+        assert!(v.real(RealRef(7)).is_nan(), "an input's NaN reaches the model");
         let e = v.set_reals_checked(&[3], &[1.0], false).unwrap_err();
         assert!(e.contains("causality output"), "{e}");
         let e = v.set_reals_checked(&[0], &[1.0], true).unwrap_err();
         assert!(e.contains("after initialization"), "{e}");
         let e = v.set_reals_checked(&[99], &[1.0], true).unwrap_err();
         assert!(e.contains("unknown value reference 99"), "{e}");
-        v.set_reals_checked(&[7, 0], &[1.5, 3.0], false).unwrap();
+        assert_eq!(v.set_reals_checked(&[7, 0], &[1.5, 3.0], false), Ok(None));
         assert_eq!((v.real(RealRef(7)), v.real(RealRef(0))), (1.5, 3.0));
         v.set_booleans_checked(&[1], |_| false, true).unwrap();
         assert!(!v.boolean(BooleanRef(1)));

@@ -131,6 +131,30 @@ impl Start {
     }
 }
 
+/// An Enumeration type: its name in `<TypeDefinitions>` and its items, valued 1, 2, ... in
+/// order. The variable is an Integer to the C API (`fmi2GetInteger`/`fmi2SetInteger`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EnumType {
+    /// The `SimpleType` name, e.g. `"Scheme"`.
+    pub name: String,
+    /// The item names; item `k` (0-based) has the value `k + 1`.
+    pub items: Vec<String>,
+}
+
+impl EnumType {
+    /// The value of the item called `name`.
+    pub fn value_of(&self, name: &str) -> Option<i32> {
+        let k = self.items.iter().position(|i| i == name)?;
+        i32::try_from(k + 1).ok()
+    }
+
+    /// The name of the item with value `value`.
+    pub fn item(&self, value: i32) -> Option<&str> {
+        let k = usize::try_from(value).ok()?.checked_sub(1)?;
+        self.items.get(k).map(String::as_str)
+    }
+}
+
 /// One scalar variable. Build it with [`Variable::real`], [`Variable::integer`], ... and the
 /// chained setters.
 ///
@@ -163,6 +187,8 @@ pub struct Variable {
     pub min: Option<f64>,
     /// Upper bound (Real and Integer), checked by the glue on every set.
     pub max: Option<f64>,
+    /// The Enumeration type of an Enumeration variable (stored and set as an Integer).
+    pub enumeration: Option<EnumType>,
 }
 
 impl Variable {
@@ -183,6 +209,7 @@ impl Variable {
             description: None,
             min: None,
             max: None,
+            enumeration: None,
         }
     }
 
@@ -199,6 +226,32 @@ impl Variable {
     /// A Boolean local variable with start false.
     pub fn boolean(name: &str, vr: u32) -> Variable {
         Variable::new(name, vr, VarType::Boolean, Start::Boolean(false))
+    }
+
+    /// An Enumeration local variable of type `type_name` with these items, start the first.
+    /// The glue accepts the values 1 to `items.len()` only.
+    ///
+    /// ```
+    /// let v = fmi2::Variable::enumeration("mode", 0, "Mode", &["off", "on"]).parameter().start_item("on");
+    /// assert_eq!(v.start, Some(fmi2::Start::Integer(2)));
+    /// ```
+    pub fn enumeration(name: &str, vr: u32, type_name: &str, items: &[&str]) -> Variable {
+        let mut v = Variable::new(name, vr, VarType::Integer, Start::Integer(1));
+        v.min = Some(1.0);
+        v.max = Some(items.len() as f64);
+        v.enumeration = Some(EnumType {
+            name: type_name.to_owned(),
+            items: items.iter().map(|i| (*i).to_owned()).collect(),
+        });
+        v
+    }
+
+    /// Sets the start value of an Enumeration variable by item name (an unknown name leaves
+    /// start 0, which the table check reports).
+    pub fn start_item(mut self, item: &str) -> Variable {
+        let value = self.enumeration.as_ref().and_then(|e| e.value_of(item));
+        self.start = Some(Start::Integer(value.unwrap_or(0)));
+        self
     }
 
     /// A String local variable with start "".
@@ -369,6 +422,28 @@ pub(crate) fn check_table(vars: &[Variable]) -> Result<(), String> {
                 v.variability.name()
             ));
         }
+        if let Some(e) = &v.enumeration {
+            let start_ok = match &v.start {
+                Some(Start::Integer(i)) => e.item(*i).is_some(),
+                _ => v.start.is_none(),
+            };
+            if v.var_type != VarType::Integer || e.items.is_empty() || !start_ok {
+                return Err(format!(
+                    "enumeration variable \"{}\" (vr {}) needs items and a start value that is \
+                     one of them",
+                    v.name, v.vr
+                ));
+            }
+            let clash = vars.iter().filter_map(|w| w.enumeration.as_ref()).any(|f| {
+                f.name == e.name && f.items != e.items
+            });
+            if clash {
+                return Err(format!(
+                    "enumeration type \"{}\" is declared with different items",
+                    e.name
+                ));
+            }
+        }
         let needs_start = v.causality == Causality::Input
             || matches!(v.initial, Some(Initial::Exact | Initial::Approx));
         if needs_start != v.start.is_some() {
@@ -423,5 +498,12 @@ mod tests {
             .contains("start value is Real"));
         let cont = vec![Variable::integer("a", 0).variability(Variability::Continuous)];
         assert!(check_table(&cont).is_err());
+        let unknown = vec![Variable::enumeration("m", 0, "M", &["a"]).start_item("b")];
+        assert!(check_table(&unknown).unwrap_err().contains("one of them"));
+        let clash = vec![
+            Variable::enumeration("m", 0, "M", &["a"]),
+            Variable::enumeration("n", 1, "M", &["a", "b"]),
+        ];
+        assert!(check_table(&clash).unwrap_err().contains("different items"));
     }
 }

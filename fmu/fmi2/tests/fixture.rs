@@ -9,7 +9,9 @@ mod common;
 use fmi2::{
     CallError, Fmu, Instance, ModelDescription, NativeInstance, Phase, Slave, Status, StepOutcome,
 };
-use fmi2_fixture::{Counter, HOLD, K, LABEL, LIMIT, MEAN_U, N, PANIC_AT, U, X};
+use fmi2_fixture::{
+    Counter, HOLD, K, LABEL, LABEL_OUT, LIMIT, MEAN_U, N, PANIC_AT, STOP_AT_LIMIT, U, X,
+};
 
 const H: f64 = 0.1;
 
@@ -114,13 +116,67 @@ fn full_lifecycle_matches_the_hand_computation_and_cleans_up() {
 #[test]
 fn resource_uri_reaches_the_model() {
     let fmu = load(false);
-    let mut i = ready(&fmu, 1.0);
+    // With logging on: the model's warning is not a failed call, so it is filtered otherwise.
+    let mut i = fmu.instantiate("fixture", false, true).unwrap();
+    i.setup_experiment(None, 0.0, None).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.exit_initialization_mode().unwrap();
     let log = i.take_log();
     assert!(
         log.iter()
             .any(|m| m.status == Status::Warning && m.message.contains("resource folder")),
         "{log:?}"
     );
+}
+
+#[test]
+fn outputs_read_in_initialization_mode_are_the_initial_values() {
+    let fmu = load(true);
+    let mut i = fmu.instantiate("init", false, false).unwrap();
+    i.setup_experiment(None, 0.0, None).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.set_string(&[LABEL.0], &["abc"]).unwrap();
+    assert_eq!(i.get_string(&[LABEL_OUT.0]).unwrap(), ["abc, \"0\""]);
+    // A later set is seen by the next read, and by the model that initialization keeps.
+    i.set_string(&[LABEL.0], &["xyz"]).unwrap();
+    assert_eq!(i.get_string(&[LABEL_OUT.0]).unwrap(), ["xyz, \"0\""]);
+    i.exit_initialization_mode().unwrap();
+    i.set_real(&[U.0], &[1.0]).unwrap();
+    i.do_step(0.0, H).unwrap();
+    assert_eq!(i.get_string(&[LABEL_OUT.0]).unwrap(), ["xyz, \"1\""]);
+    // Parameters the model refuses make the read an error that says why; the phase stays.
+    let mut j = fmu.instantiate("init-bad", false, false).unwrap();
+    j.setup_experiment(None, 0.0, None).unwrap();
+    j.enter_initialization_mode().unwrap();
+    j.set_string(&[LABEL.0], &[""]).unwrap();
+    expect_err(
+        j.get_real(&[X.0], &mut [0.0]),
+        Status::Error,
+        "must not be empty",
+    );
+    j.set_string(&[LABEL.0], &["ok"]).unwrap();
+    j.exit_initialization_mode().unwrap();
+}
+
+#[test]
+fn a_stop_inside_a_step_reports_the_time_it_reached() {
+    let fmu = load(true);
+    let mut i = fmu.instantiate("stop", false, false).unwrap();
+    i.setup_experiment(None, 0.0, None).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.set_boolean(&[STOP_AT_LIMIT.0], &[true]).unwrap();
+    i.exit_initialization_mode().unwrap();
+    i.set_real(&[LIMIT.0, U.0], &[0.25, 1.0]).unwrap();
+    assert_eq!(i.do_step(0.0, H).unwrap(), StepOutcome::Completed);
+    assert_eq!(i.do_step(H, H).unwrap(), StepOutcome::Completed);
+    assert_eq!(i.do_step(2.0 * H, H).unwrap(), StepOutcome::Discarded);
+    assert!(i.terminate_requested().unwrap());
+    let t = i.last_successful_time().unwrap();
+    assert!((t - 0.25).abs() < 1e-12, "stopped at {t}, not at 0.3");
+    let mut x = [0.0];
+    i.get_real(&[X.0], &mut x).unwrap();
+    assert_eq!(x, [0.25]);
+    i.terminate().unwrap();
 }
 
 #[test]
@@ -175,9 +231,9 @@ fn unknown_value_references_nan_and_ranges_are_refused_by_name() {
         "unknown value reference 7 for a Integer",
     );
     expect_err(
-        i.set_real(&[U.0], &[f64::NAN]),
+        i.set_real(&[LIMIT.0], &[f64::NAN]),
         Status::Error,
-        "\"u\" (vr 1) is not finite",
+        "\"limit\" (vr 4) is not finite",
     );
     expect_err(
         i.set_real(&[U.0], &[1e9]),
@@ -324,11 +380,13 @@ fn native_adapter_and_imported_fmu_are_bit_identical() {
         native.save_state().unwrap(),
         "same serialized bytes"
     );
-    expect_err(
-        native.set_real(&[U.0], &[f64::INFINITY]),
-        Status::Error,
-        "not finite",
-    );
+    // A non-finite input is accepted with a warning and reaches the model (the documented
+    // behaviour: the model's own guard handles it, nothing is lost).
+    native.set_real(&[U.0], &[f64::INFINITY]).unwrap();
+    native.do_step(300.0 * H, H).unwrap();
+    let mut mean_u = [0.0];
+    native.get_real(&[MEAN_U.0], &mut mean_u).unwrap();
+    assert_eq!(mean_u, [f64::INFINITY]);
     assert_eq!(native.get_string(&[LABEL.0]).unwrap(), ["fixture"]);
 }
 
@@ -348,7 +406,7 @@ fn generated_model_description_parses_back_and_tolerates_extras() {
             && cs.can_handle_variable_communication_step_size
     );
     let names: Vec<&str> = md.outputs().iter().map(|v| v.name.as_str()).collect();
-    assert_eq!(names, ["x", "mean_u", "n"]);
+    assert_eq!(names, ["x", "mean_u", "n", "label_out"]);
     let iu: Vec<usize> = md
         .model_structure
         .initial_unknowns
@@ -356,7 +414,7 @@ fn generated_model_description_parses_back_and_tolerates_extras() {
         .iter()
         .map(|u| u.index)
         .collect();
-    assert_eq!(iu, [3, 4, 6]);
+    assert_eq!(iu, [3, 4, 6, 10]);
     let units: Vec<&str> = md
         .unit_definitions
         .units
@@ -474,6 +532,17 @@ fn raw_entry_points_refuse_null_pointers_and_wrong_guids() {
             e::get_string::<Counter>(c, [0u32].as_ptr(), 1, &mut out),
             Status::Error,
             "not yet initialized"
+        );
+        let declared = [c"logModel".as_ptr()];
+        assert_eq!(
+            e::set_debug_logging::<Counter>(c, 1, 1, declared.as_ptr()),
+            Status::Ok
+        );
+        let undeclared = [c"logEverything".as_ptr()];
+        assert_eq!(
+            e::set_debug_logging::<Counter>(c, 1, 1, undeclared.as_ptr()),
+            Status::Error,
+            "a category that <LogCategories> does not declare"
         );
         assert_eq!(std::ffi::CStr::from_ptr(e::version()), c"2.0");
         assert_eq!(std::ffi::CStr::from_ptr(e::types_platform()), c"default");

@@ -1,11 +1,14 @@
-//! `NaoPlant`: the [`Plant`] behind the FMI 2.0 glue of [`fmi2`]. One communication step is
-//! one control period; the step size must equal the walk period (0.2 s by default).
+//! `NaoPlant`: the [`Plant`] behind the FMI 2.0 glue of [`fmi2`]. A communication step may
+//! have any size: the [`WalkClock`] keeps the walk period (0.2 s by default) inside the plant,
+//! latching the command at each walk-step boundary. At one period per step it is the plain
+//! per-period plant, bit for bit.
 
 use fmi2::{
-    BooleanRef, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef, StepError,
+    BooleanRef, Capabilities, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef, StepError,
     StringRef, Values, Variability, Variable,
 };
 
+use crate::clock::WalkClock;
 use crate::{DribblingParams, KickingParams, MountainCarParams};
 use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 
@@ -69,8 +72,10 @@ pub mod vr {
     /// Parameter: one control period of latency.
     pub const LATENCY: BooleanRef = BooleanRef(4);
 
-    /// Parameter: task.
-    pub const TASK: StringRef = StringRef(0);
+    /// Parameter: task (Enumeration of [`TASKS`]).
+    pub const TASK: IntegerRef = IntegerRef(20);
+    /// The items of `task`, in value order (1, 2, ...).
+    pub const TASKS: [&str; 3] = ["kicking", "dribbling", "mountain-car-3d"];
     /// Parameter: a whole plant configuration as TOML.
     pub const CONFIG: StringRef = StringRef(1);
 }
@@ -79,7 +84,11 @@ use vr::*;
 /// The `NaoPlant` FMU model.
 pub struct PlantModel {
     plant: Plant,
+    clock: WalkClock,
 }
+
+/// Bytes of the [`WalkClock`] in front of the plant's snapshot in a saved FMU state.
+const CLOCK_BYTES: usize = 33;
 
 fn out(name: &str, h: RealRef, unit: &str, description: &str) -> Variable {
     Variable::real(name, h.0)
@@ -112,7 +121,7 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
     } else {
         toml::from_str(toml_text).map_err(|e| format!("parameter config: {e}"))?
     };
-    let task = v.string(TASK);
+    let task = v.item(TASK);
     config.task = match (task, config.task) {
         ("kicking", t @ TaskConfig::Kicking(_)) => t,
         ("kicking", _) => TaskConfig::Kicking(KickingParams::default()),
@@ -324,9 +333,9 @@ impl Model for PlantModel {
                  5 ball out, 6 gamma limit, 7 phi limit, 8 timeout, 9 target reached, \
                  10 both at goal, 11 step limit",
             ),
-            Variable::string("task", TASK.0)
+            Variable::enumeration("task", TASK.0, "Task", &TASKS)
                 .parameter()
-                .start("kicking")
+                .start_item("kicking")
                 .description("kicking, dribbling or mountain-car-3d"),
             Variable::integer("seed", SEED.0)
                 .parameter()
@@ -404,40 +413,70 @@ impl Model for PlantModel {
         let config = read_config(values)?;
         let seed = values.integer(SEED) as u32 as u64;
         let plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
-        let model = PlantModel { plant };
+        let model = PlantModel {
+            plant,
+            clock: WalkClock::default(),
+        };
         model.write_outputs(values);
         Ok(model)
     }
 
     fn do_step(&mut self, v: &mut Values, _time: f64, step: f64) -> Result<(), StepError> {
-        // The mountain car is a discrete-time map: one step per communication step.
-        let soccer = !matches!(self.plant.config().task, TaskConfig::MountainCar3d(_));
-        let period = self.plant.control_period();
-        if soccer && (step - period).abs() > 1e-9 * period.max(1.0) {
-            return Err(StepError::Fail(format!(
-                "communication step size {step} s differs from the control period {period} s"
-            )));
-        }
         let n = self.plant.n_actions();
-        let action = [v.real(VX), v.real(VY), v.real(VTHETA)];
-        self.plant.step(&action[..n]);
+        let command = [v.real(VX), v.real(VY), v.real(VTHETA)];
+        if matches!(self.plant.config().task, TaskConfig::MountainCar3d(_)) {
+            // The mountain car is a discrete-time map: one step per communication step.
+            self.plant.step(&command[..n]);
+            self.write_outputs(v);
+            return Ok(());
+        }
+        let period = self.plant.control_period();
+        let plant = &mut self.plant;
+        let mut rewards = [0.0; 3];
+        let advance = self.clock.advance(period, step, command, |latched| {
+            let o = plant.step(&latched[..n]);
+            for (sum, r) in rewards.iter_mut().zip(o.rewards) {
+                *sum += r;
+            }
+            o.done
+        });
         self.write_outputs(v);
+        if advance.periods != 1 {
+            // Several periods (or none) in one step: the step's reward is their sum, and `done`
+            // says whether one of them ended the episode.
+            for (h, r) in REWARDS.iter().zip(rewards) {
+                v.set_real(*h, r);
+            }
+            v.set_boolean(DONE, advance.done);
+        }
         Ok(())
     }
 
-    const CAN_SAVE: bool = true;
+    const CAPABILITIES: Capabilities = Capabilities {
+        variable_step_size: true,
+        get_and_set_state: true,
+        serialize_state: true,
+        only_one_instance_per_process: false,
+    };
 
     fn save(&self) -> Result<Vec<u8>, String> {
-        Ok(self.plant.snapshot())
+        let mut bytes = self.clock.to_bytes().to_vec();
+        bytes.extend_from_slice(&self.plant.snapshot());
+        Ok(bytes)
     }
 
     fn load(values: &Values, _env: &Environment, bytes: &[u8]) -> Result<Self, String> {
         let config = read_config(values)?;
         let seed = values.integer(SEED) as u32 as u64;
         let mut plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
+        if bytes.len() < CLOCK_BYTES {
+            return Err(format!("FMU state: {} bytes are too few", bytes.len()));
+        }
+        let (clock, snapshot) = bytes.split_at(CLOCK_BYTES);
+        let clock = WalkClock::from_bytes(clock).ok_or("FMU state: bad walk clock bytes")?;
         plant
-            .restore(bytes)
+            .restore(snapshot)
             .map_err(|e| format!("FMU state: {e}"))?;
-        Ok(PlantModel { plant })
+        Ok(PlantModel { plant, clock })
     }
 }

@@ -44,6 +44,7 @@
 #![deny(missing_docs)]
 
 mod ball;
+mod clock;
 mod config;
 mod field;
 pub mod fmu;

@@ -165,6 +165,7 @@ impl Fmu {
                 env,
                 states: Vec::new(),
                 scratch: Vec::new(),
+                may_restore: false,
             }),
             None => Err(err(drain(&env.log))),
         }
@@ -222,6 +223,9 @@ pub struct Instance<'fmu> {
     env: Box<Env>,
     states: Vec<Option<sys::StatePtr>>,
     scratch: Vec<c_int>,
+    /// The caller has taken or set an FMU state, so it may go back to an earlier point:
+    /// `fmi2DoStep` then passes `noSetFMUStatePriorToCurrentPoint = false`, as the standard asks.
+    may_restore: bool,
 }
 
 impl std::fmt::Debug for Instance<'_> {
@@ -344,6 +348,13 @@ impl<'fmu> Instance<'fmu> {
         self.ok(Call::GetBooleanStatus, s).map(|()| v)
     }
 
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&mut self) -> Result<f64, CallError> {
+        let api = self.fmu.api;
+        let (s, v) = api.last_successful_time(handle!(self, Call::GetRealStatus));
+        self.ok(Call::GetRealStatus, s).map(|()| v)
+    }
+
     fn owner(&self) -> usize {
         std::ptr::addr_of!(*self.env) as usize
     }
@@ -381,6 +392,7 @@ impl<'fmu> Instance<'fmu> {
 
     /// `fmi2GetFMUstate`.
     pub fn get_state(&mut self) -> Result<StateHandle, CallError> {
+        self.may_restore = true;
         let api = self.fmu.api;
         let (s, p) = api.get_state(handle!(self, Call::GetFmuState));
         self.ok(Call::GetFmuState, s)?;
@@ -416,6 +428,7 @@ impl<'fmu> Instance<'fmu> {
 
     /// `fmi2DeSerializeFMUstate`.
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<StateHandle, CallError> {
+        self.may_restore = true;
         let api = self.fmu.api;
         let (s, p) = api.deserialize(handle!(self, Call::DeSerializeFmuState), bytes);
         self.ok(Call::DeSerializeFmuState, s)?;
@@ -505,7 +518,16 @@ impl Slave for Instance<'_> {
     }
     #[inline]
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, CallError> {
-        self.do_step_with(t, h, true)
+        self.do_step_with(t, h, !self.may_restore)
+    }
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, CallError> {
+        Instance::get_string(self, vrs)
+    }
+    fn terminated(&mut self) -> Result<bool, CallError> {
+        self.terminate_requested()
+    }
+    fn last_successful_time(&mut self) -> Result<f64, CallError> {
+        Instance::last_successful_time(self)
     }
     fn save_state(&mut self) -> Result<Vec<u8>, CallError> {
         let s = self.get_state()?;

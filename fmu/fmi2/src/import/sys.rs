@@ -42,6 +42,7 @@ type Serialize = unsafe extern "C" fn(Comp, FmuState, *mut c_char, usize) -> c_i
 type Deserialize = unsafe extern "C" fn(Comp, *const c_char, usize, *mut FmuState) -> c_int;
 type DoStep = unsafe extern "C" fn(Comp, f64, f64, Boolean) -> c_int;
 type BoolStatus = unsafe extern "C" fn(Comp, c_int, *mut Boolean) -> c_int;
+type RealStatus = unsafe extern "C" fn(Comp, c_int, *mut f64) -> c_int;
 
 /// Functions of the common and co-simulation API that must all be exported (as fmpy demands).
 const REQUIRED: &[&str] = &[
@@ -155,6 +156,7 @@ pub(super) struct Api {
     deserialize: Deserialize,
     do_step: DoStep,
     get_boolean_status: BoolStatus,
+    get_real_status: RealStatus,
 }
 
 fn sym<T: Copy>(lib: &Library, name: &'static str) -> Result<T, ImportError> {
@@ -201,6 +203,7 @@ impl Api {
             deserialize: sym(lib, "fmi2DeSerializeFMUstate")?,
             do_step: sym(lib, "fmi2DoStep")?,
             get_boolean_status: sym(lib, "fmi2GetBooleanStatus")?,
+            get_real_status: sym(lib, "fmi2GetRealStatus")?,
         })
     }
 
@@ -380,6 +383,20 @@ impl Api {
             (self.get_boolean_status)(h.0, crate::ffi::status_kind::TERMINATED, &mut v)
         });
         (s, v != 0)
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub(super) fn last_successful_time(&self, h: &mut Handle) -> (Status, f64) {
+        let mut v = f64::NAN;
+        // SAFETY: live handle; `v` is a valid out pointer.
+        let s = st(unsafe {
+            (self.get_real_status)(
+                h.0,
+                crate::ffi::status_kind::LAST_SUCCESSFUL_TIME,
+                &mut v,
+            )
+        });
+        (s, v)
     }
 
     /// `fmi2GetFMUstate` into a new state.
