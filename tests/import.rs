@@ -119,10 +119,9 @@ fn misuse_through_the_importer_is_an_error_and_the_library_lives_on() {
         "enterInitializationMode twice"
     );
     p.exit_initialization_mode().expect("exit");
-    let err = p
-        .set_real(&[pvr::VX.0], &[f64::NAN])
-        .expect_err("NaN input");
-    assert!(format!("{err:?}").contains("not finite"), "{err:?}");
+    // A NaN command reaches the plant (fmi2Warning), which runs it as 0 and flags a fault.
+    p.set_real(&[pvr::VX.0], &[f64::NAN])
+        .expect("a NaN input is accepted with a warning");
     assert!(
         p.set_real(&[pvr::OBS[0].0], &[1.0]).is_err(),
         "setReal of an output"
@@ -163,7 +162,7 @@ fn controller_rejects_a_wrong_scheme_at_initialization() {
     let err = c
         .set_integer(&[cvr::SCHEME.0], &[9])
         .expect_err("no scheme has the value 9");
-    assert!(format!("{err:?}").contains("\"scheme\""), "{err:?}");
+    assert!(err.mentions("\"scheme\" (vr 21) is outside [1, 5]"), "{err}");
     c.exit_initialization_mode()
         .expect("the instance lives on with its default scheme");
 }

@@ -76,11 +76,16 @@ impl<M: Model> Component<M> {
             sink.log(Status::Error, "logStatusError", &msg);
             return Err(msg);
         }
-        let values = Values::new(M::variables()).map_err(|e| {
+        let mut values = Values::new(M::variables()).map_err(|e| {
             let msg = format!("fmi2Instantiate: the variable table is invalid: {e}");
             sink.log(Status::Error, "logStatusError", &msg);
             msg
         })?;
+        if let Err(e) = own_starts(&mut values, resource_dir.as_deref()) {
+            let msg = format!("fmi2Instantiate: {e}");
+            sink.log(Status::Error, "logStatusError", &msg);
+            return Err(msg);
+        }
         Ok(Component {
             name: name.to_owned(),
             resource_dir,
@@ -363,7 +368,8 @@ impl<M: Model> Component<M> {
         self.time = 0.0;
         self.stop_time = None;
         self.terminate_requested = false;
-        match self.values.reset() {
+        let reset = self.values.reset();
+        match reset.and_then(|()| own_starts(&mut self.values, self.resource_dir.as_deref())) {
             Ok(()) => Status::Ok,
             Err(e) => self.fail(Call::Reset, Status::Error, &e),
         }
@@ -594,6 +600,18 @@ impl<M: Model> Component<M> {
             model,
         })
     }
+}
+
+/// Applies the FMU's own start values, if its resources carry them (see `defaults`).
+fn own_starts(values: &mut Values, resource_dir: Option<&std::path::Path>) -> Result<(), String> {
+    let Some(path) = resource_dir
+        .map(|d| d.join(crate::START_VALUES_FILE))
+        .filter(|p| p.is_file())
+    else {
+        return Ok(());
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::defaults::apply(values, &text)
 }
 
 /// Turns an `fmuResourceLocation` URI (`file:///a/b%20c`, `file:/a/b`, `file://localhost/a`)

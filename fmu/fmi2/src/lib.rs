@@ -70,6 +70,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod defaults;
 mod error;
 pub mod export;
 pub mod ffi;
@@ -96,7 +97,8 @@ pub use md_read::{
     ModelVariables, ParseError, ScalarVariable, SimpleType, TypeAttributes, TypeDefinitions,
     UnitDefinitions, UnitXml, Unknown, Unknowns,
 };
-pub use md_write::{model_description, TableError};
+pub use defaults::{start_values_text, with_starts, START_VALUES_FILE};
+pub use md_write::{model_description, model_description_with, TableError};
 pub use model::{Capabilities, DefaultExperiment, Environment, Model, ModelInfo, StepError};
 pub use native::NativeInstance;
 pub use slave::{Slave, StepOutcome};

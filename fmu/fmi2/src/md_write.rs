@@ -123,8 +123,19 @@ fn variable_xml(out: &mut String, v: &Variable) {
 /// The complete `modelDescription.xml` of `M` (fmiVersion 2.0, co-simulation), with units,
 /// default experiment, truthful capability flags and the model structure.
 pub fn model_description<M: Model>() -> Result<String, TableError> {
+    describe::<M>(M::variables())
+}
+
+/// [`model_description`] with other start values for some parameters (what an FMU that
+/// carries a [`crate::START_VALUES_FILE`] declares).
+pub fn model_description_with<M: Model>(
+    starts: &[(String, crate::Start)],
+) -> Result<String, TableError> {
+    describe::<M>(crate::defaults::with_starts(M::variables(), starts)?)
+}
+
+fn describe<M: Model>(vars: Vec<crate::Variable>) -> Result<String, TableError> {
     let info = M::info();
-    let vars = M::variables();
     check_table(&vars).map_err(TableError)?;
     let mut out = String::with_capacity(4096);
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
