@@ -1,11 +1,9 @@
 """The closed loop as an SSP file (`naodrl export-ssp`), run by fmpy's SSP master.
 
-fmpy's `simulate_ssp` reads the ParameterBindings of the SSD but does not apply them: it applies
-only its `parameter_set` argument, with names prefixed by the component ("controller.dec").
-So the test turns the file's own bindings into that argument. fmpy's `set_value` also cannot
-set String parameters (scheme, source, task) and reads a Boolean literal "false" as true; the
-test wraps it for those two cases only. Everything else (reading and validating the SSD,
-instantiating both FMUs, the Jacobi stepping, the connections) is fmpy's own.
+fmpy's `simulate_ssp` reads the ParameterBindings of the SSD but does not apply them. The file
+carries the scheme anyway: the FMUs inside it hold the scenario's values as their own start
+values (modelDescription.xml and resources/start-values.txt, applied by the binaries at
+instantiation). So fmpy runs the file as it comes, unpatched and with no `parameter_set`.
 
 Under fmpy's Jacobi master, each component steps on the other's outputs of the previous step,
 so the plant gets each command one control period late; episodes and learning go on.
@@ -30,6 +28,8 @@ STOP_TIME = 600.0
 STEP = 0.2
 DEC = 29.0  # NeASh-SrcHQ's dec in scenarios/kicking-2d.toml
 MAX_EPISODES = 2000  # the scenario's episodes, the controller's max_episodes
+FIRST_EPISODES = 20  # Ind scores none in its first 20 episodes under fmpy; NeASh-SrcHQ scores 3
+FIRST_GOALS = 2
 
 
 @pytest.fixture(scope="module")
@@ -66,23 +66,6 @@ def bound_parameters(path):
     return merged
 
 
-@pytest.fixture
-def strings_and_booleans(monkeypatch):
-    """fmpy's set_value, plus String parameters and Boolean literals."""
-    original = ssp_simulation.set_value
-
-    def set_value(component, name, value):
-        variable = component.variables[name]
-        if variable.type == "String":
-            component.fmu.setString([variable.valueReference], [str(value)])
-        elif variable.type == "Boolean" and isinstance(value, str):
-            component.fmu.setBoolean([variable.valueReference], [value == "true"])
-        else:
-            original(component, name, value)
-
-    monkeypatch.setattr(ssp_simulation, "set_value", set_value)
-
-
 def test_the_ssp_holds_the_ssd_and_both_fmus_and_validates(ssp):
     with zipfile.ZipFile(ssp) as z:
         names = set(z.namelist())
@@ -101,16 +84,27 @@ def test_the_ssp_holds_the_ssd_and_both_fmus_and_validates(ssp):
     expected |= {("controller", n, "plant", n) for n in ["vx", "vy", "vtheta"]}
     assert conns == expected
     params = {p.name: (p.type, p.value) for p in bound_parameters(ssp).parameters}
-    assert params["controller.scheme"] == ("String", "NeASh")
+    assert params["controller.scheme"] == ("Enumeration", "NeASh")
     assert params["controller.dec"] == ("Real", "29.0")
     assert params["plant.noise"] == ("Real", "0.01")
     assert "controller.policy_out" not in params
 
 
-def test_fmpy_runs_the_loop_episodes_end_and_the_controller_learns(ssp, strings_and_booleans):
-    r = ssp_simulation.simulate_ssp(
-        ssp, stop_time=STOP_TIME, step_size=STEP, parameter_set=bound_parameters(ssp)
-    )
+def test_the_fmus_inside_carry_the_scheme_as_their_own_start_values(ssp):
+    with zipfile.ZipFile(ssp) as z:
+        with zipfile.ZipFile(z.open("resources/DrlController.fmu")) as fmu:
+            own = fmu.read("resources/start-values.txt").decode()
+            md = etree.fromstring(fmu.read("modelDescription.xml"))
+    assert "scheme = NeASh\n" in own and "dec = 29.0\n" in own, own
+    scheme = md.find(".//ScalarVariable[@name='scheme']/Enumeration")
+    assert scheme.get("declaredType") == "Scheme"
+    items = {i.get("name"): i.get("value") for i in md.iterfind(".//SimpleType[@name='Scheme']//Item")}
+    assert scheme.get("start") == items["NeASh"]
+    assert md.find(".//ScalarVariable[@name='dec']/Real").get("start") == "29.0"
+
+
+def test_fmpy_runs_the_loop_unpatched_as_the_chosen_scheme(ssp):
+    r = ssp_simulation.simulate_ssp(ssp, stop_time=STOP_TIME, step_size=STEP)
     assert len(r) == pytest.approx(STOP_TIME / STEP, abs=1)
 
     # The loop is closed: every row, each input holds the output it is connected to.
@@ -141,3 +135,10 @@ def test_fmpy_runs_the_loop_episodes_end_and_the_controller_learns(ssp, strings_
     assert np.allclose(r["controller.beta"], decay, rtol=1e-12)
     eps = r["controller.epsilon"]
     assert eps[-1] < eps[1] and math.isclose(eps[-1] / eps[1], decay[-1] / decay[1], rel_tol=1e-9)
+
+    # NeASh-SrcHQ scores from its source in its first episodes, as `naodrl run` does (DRL-Ind,
+    # the default scheme, starts from random actions and does not).
+    ends = r["plant.done"].astype(bool)
+    first = r["plant.goal"][ends][:FIRST_EPISODES].astype(bool)
+    assert len(first) == FIRST_EPISODES
+    assert first.sum() >= FIRST_GOALS, first

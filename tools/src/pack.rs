@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
 use fmi2::package::{write_fmu, Resource};
-use fmi2::{model_description, Model, Slave};
+use fmi2::{model_description_with, start_values_text, Model, Slave, Start, START_VALUES_FILE};
 use nao_plant::PlantModel;
 
 /// Where the cdylibs are: `$NAODRL_LIB_DIR`, else the directory of this executable or its
@@ -46,11 +46,22 @@ pub fn find_library(identifier: &str) -> anyhow::Result<PathBuf> {
     )
 }
 
-fn pack_one<M: Model>(out: &Path, resources: &[(&str, Resource<'_>)]) -> anyhow::Result<PathBuf> {
+/// Packs `M` into `out`; `starts` become its own start values (in the description and in
+/// `resources/start-values.txt`, which the binary applies at instantiation).
+fn pack_one<M: Model>(
+    out: &Path,
+    resources: &[(&str, Resource<'_>)],
+    starts: &[(String, Start)],
+) -> anyhow::Result<PathBuf> {
     let id = M::info().identifier;
-    let xml = model_description::<M>().with_context(|| format!("{id}: variable table"))?;
+    let xml = model_description_with::<M>(starts).with_context(|| format!("{id}: variable table"))?;
     let path = out.join(format!("{id}.fmu"));
-    write_fmu(&path, &xml, &find_library(&id)?, &id, resources)
+    let own = start_values_text(&M::variables(), starts)?;
+    let mut resources = resources.to_vec();
+    if !starts.is_empty() {
+        resources.push((START_VALUES_FILE, Resource::Bytes(own.as_bytes())));
+    }
+    write_fmu(&path, &xml, &find_library(&id)?, &id, &resources)
         .with_context(|| format!("writing {}", path.display()))?;
     check_binary::<M>(&path).with_context(|| {
         format!("{}: the shared library is older than this naodrl; rebuild with `cargo build --release --workspace`", path.display())
@@ -79,10 +90,24 @@ fn check_binary<M: Model>(path: &Path) -> anyhow::Result<()> {
 
 /// Writes `out/DrlController.fmu` and `out/NaoPlant.fmu`.
 pub fn pack(out: &Path) -> anyhow::Result<[PathBuf; 2]> {
+    pack_configured(out, &[], &[])
+}
+
+/// [`pack`] with start values of the controller's and the plant's parameters that the FMUs
+/// carry as their own defaults (for `export-ssp`: a master that applies no parameters still
+/// runs the chosen scheme).
+pub fn pack_configured(
+    out: &Path,
+    controller: &[(String, Start)],
+    plant: &[(String, Start)],
+) -> anyhow::Result<[PathBuf; 2]> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let scenario = include_bytes!("../../scenarios/kicking-2d.toml");
-    let controller =
-        pack_one::<ControllerModel>(out, &[("kicking-2d.toml", Resource::Bytes(scenario))])?;
-    let plant = pack_one::<PlantModel>(out, &[])?;
+    let controller = pack_one::<ControllerModel>(
+        out,
+        &[("kicking-2d.toml", Resource::Bytes(scenario))],
+        controller,
+    )?;
+    let plant = pack_one::<PlantModel>(out, &[], plant)?;
     Ok([controller, plant])
 }

@@ -13,6 +13,11 @@
 //! table (a Real written `29` in TOML is still an `ssv:Real`). `policy_out` is left out: it
 //! names a file of the runner's output directory, which an SSP importer does not have.
 //!
+//! The same values are also the FMUs' own: the two FMUs inside the file are packed with them
+//! as start values (in their modelDescription.xml and in `resources/start-values.txt`, which
+//! the binaries apply at instantiation), so a master that reads the bindings but does not
+//! apply them (fmpy's `simulate_ssp`) still runs the chosen scheme, unpatched.
+//!
 //! A master that steps both components and then exchanges values (Jacobi, as fmpy does) gives
 //! the loop one control period of command latency on top of what our Gauss-Seidel master
 //! ([`crate::master`]) sees; learning still works, a little slower.
@@ -23,7 +28,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
-use fmi2::{Causality, Model, VarType, Variable};
+use fmi2::{Causality, Model, Start, VarType, Variable};
 use nao_plant::PlantModel;
 use zip::write::SimpleFileOptions;
 
@@ -53,8 +58,13 @@ pub fn export_ssp(scenario: &Path, scheme: Option<&str>, out: &Path) -> anyhow::
         None => 0,
     };
     let ssd = system_structure(&scenario, index)?;
+    let [controller, plant] = components(&scenario, index)?;
     let fmus = tempfile::tempdir().context("creating a temporary directory")?;
-    let packed = crate::pack::pack(fmus.path())?;
+    let packed = crate::pack::pack_configured(
+        fmus.path(),
+        &controller.starts()?,
+        &plant.starts()?,
+    )?;
     write_ssp(out, &ssd, &packed)?;
     println!("{}", out.display());
     Ok(())
@@ -94,11 +104,37 @@ struct Component {
     params: Vec<(String, Value)>,
 }
 
-/// `SystemStructure.ssd` for scheme `scheme` (an index into the scenario), run 0.
-pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<String> {
-    let Some(spec) = scenario.schemes.get(scheme) else {
+impl Component {
+    /// The parameters as start values typed by the variable table (an Enumeration's item by
+    /// its value).
+    fn starts(&self) -> anyhow::Result<Vec<(String, Start)>> {
+        self.params
+            .iter()
+            .map(|(name, value)| {
+                let var = find_parameter(&self.vars, self.name, name).map_err(anyhow::Error::msg)?;
+                let start = match (value, &var.enumeration) {
+                    (Value::Text(item), Some(e)) => Start::Integer(
+                        e.value_of(item)
+                            .with_context(|| format!("{} {name}: no item \"{item}\"", self.name))?,
+                    ),
+                    (Value::Text(s), None) => Start::String(s.clone()),
+                    (Value::Real(x), _) => Start::Real(*x),
+                    (Value::Int(i), _) => Start::Integer(
+                        i32::try_from(*i).with_context(|| format!("{} {name}", self.name))?,
+                    ),
+                    (Value::Bool(b), _) => Start::Boolean(*b),
+                };
+                Ok((name.clone(), start))
+            })
+            .collect()
+    }
+}
+
+/// The two components of scheme `scheme` (an index into the scenario), run 0.
+fn components(scenario: &Scenario, scheme: usize) -> anyhow::Result<[Component; 2]> {
+    if scenario.schemes.get(scheme).is_none() {
         bail!("scheme index {scheme} is out of range");
-    };
+    }
     let plan = Plan {
         scenario: scenario.clone(),
         schemes: vec![scheme],
@@ -114,7 +150,7 @@ pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<St
         progress: false,
     };
     let job = Job { scheme, run: 0 };
-    let components = [
+    Ok([
         Component {
             name: CONTROLLER,
             fmu: "resources/DrlController.fmu",
@@ -130,7 +166,15 @@ pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<St
             vars: PlantModel::variables(),
             params: plant_params(&plan, &job),
         },
-    ];
+    ])
+}
+
+/// `SystemStructure.ssd` for scheme `scheme` (an index into the scenario), run 0.
+pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<String> {
+    let Some(spec) = scenario.schemes.get(scheme) else {
+        bail!("scheme index {scheme} is out of range");
+    };
+    let components = components(scenario, scheme)?;
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
