@@ -162,7 +162,10 @@ fn controller_rejects_a_wrong_scheme_at_initialization() {
     let err = c
         .set_integer(&[cvr::SCHEME.0], &[9])
         .expect_err("no scheme has the value 9");
-    assert!(err.mentions("\"scheme\" (vr 21) is outside [1, 5]"), "{err}");
+    assert!(
+        err.mentions("\"scheme\" (vr 21) is outside [1, 5]"),
+        "{err}"
+    );
     c.exit_initialization_mode()
         .expect("the instance lives on with its default scheme");
 }

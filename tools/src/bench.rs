@@ -85,7 +85,10 @@ fn plant_step(steps: usize) -> anyhow::Result<f64> {
 fn controller_steps(slave: &mut dyn Slave, steps: usize) -> anyhow::Result<f64> {
     slave.setup_experiment(0.0, None)?;
     slave.enter_initialization_mode()?;
-    let neash = vr::SCHEMES.iter().position(|s| *s == "NeASh").map_or(0, |k| k + 1);
+    let neash = vr::SCHEMES
+        .iter()
+        .position(|s| *s == "NeASh")
+        .map_or(0, |k| k + 1);
     slave.set_integer(&[vr::SCHEME.0], &[neash as i32])?;
     slave.exit_initialization_mode()?;
     let ins = [

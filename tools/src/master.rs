@@ -23,7 +23,10 @@ use crate::scenario::Value;
 /// Name -> (value reference, type) of one model's variables, and the items of its
 /// Enumeration variables (so that `scheme = "NeASh"` sets the item's Integer value).
 #[derive(Debug, Clone, Default)]
-pub struct VarMap(HashMap<String, (u32, VarType)>, HashMap<String, Vec<(String, i32)>>);
+pub struct VarMap(
+    HashMap<String, (u32, VarType)>,
+    HashMap<String, Vec<(String, i32)>>,
+);
 
 impl VarMap {
     /// From a model's own table (the native path).

@@ -54,7 +54,8 @@ fn pack_one<M: Model>(
     starts: &[(String, Start)],
 ) -> anyhow::Result<PathBuf> {
     let id = M::info().identifier;
-    let xml = model_description_with::<M>(starts).with_context(|| format!("{id}: variable table"))?;
+    let xml =
+        model_description_with::<M>(starts).with_context(|| format!("{id}: variable table"))?;
     let path = out.join(format!("{id}.fmu"));
     let own = start_values_text(&M::variables(), starts)?;
     let mut resources = resources.to_vec();

@@ -60,11 +60,8 @@ pub fn export_ssp(scenario: &Path, scheme: Option<&str>, out: &Path) -> anyhow::
     let ssd = system_structure(&scenario, index)?;
     let [controller, plant] = components(&scenario, index)?;
     let fmus = tempfile::tempdir().context("creating a temporary directory")?;
-    let packed = crate::pack::pack_configured(
-        fmus.path(),
-        &controller.starts()?,
-        &plant.starts()?,
-    )?;
+    let packed =
+        crate::pack::pack_configured(fmus.path(), &controller.starts()?, &plant.starts()?)?;
     write_ssp(out, &ssd, &packed)?;
     println!("{}", out.display());
     Ok(())
@@ -111,7 +108,8 @@ impl Component {
         self.params
             .iter()
             .map(|(name, value)| {
-                let var = find_parameter(&self.vars, self.name, name).map_err(anyhow::Error::msg)?;
+                let var =
+                    find_parameter(&self.vars, self.name, name).map_err(anyhow::Error::msg)?;
                 let start = match (value, &var.enumeration) {
                     (Value::Text(item), Some(e)) => Start::Integer(
                         e.value_of(item)
@@ -266,7 +264,11 @@ fn component_xml(x: &mut String, c: &Component) -> anyhow::Result<()> {
         let var = find_parameter(&c.vars, c.name, name).map_err(anyhow::Error::msg)?;
         if let (Some(e), Value::Text(item)) = (&var.enumeration, value) {
             if e.value_of(item).is_none() {
-                bail!("{} {name}: \"{item}\" is not one of {}", c.name, e.items.join(", "));
+                bail!(
+                    "{} {name}: \"{item}\" is not one of {}",
+                    c.name,
+                    e.items.join(", ")
+                );
             }
             let _ = writeln!(
                 x,

@@ -54,9 +54,13 @@ pub fn start_values_text(
     starts: &[(String, Start)],
 ) -> Result<String, TableError> {
     let vars = with_starts(vars.to_vec(), starts)?;
-    let mut out = String::from("# start values of this FMU's parameters, applied at fmi2Instantiate\n");
+    let mut out =
+        String::from("# start values of this FMU's parameters, applied at fmi2Instantiate\n");
     for (name, _) in starts {
-        let var = vars.iter().find(|v| v.name == *name).expect("checked above");
+        let var = vars
+            .iter()
+            .find(|v| v.name == *name)
+            .expect("checked above");
         let text = match (&var.start, &var.enumeration) {
             (Some(Start::Integer(i)), Some(e)) => e.item(*i).unwrap_or_default().to_owned(),
             (Some(Start::Real(x)), _) => format!("{x:?}"),
@@ -88,13 +92,16 @@ pub(crate) fn apply(values: &mut Values, text: &str) -> Result<(), String> {
             .find(|v| v.name == name && v.causality == Causality::Parameter)
             .ok_or_else(|| at(format!("no parameter \"{name}\"")))?;
         let vr = var.vr;
-        let bad = || at(format!("\"{value}\" is not a value of {} \"{name}\"", var.var_type.name()));
+        let bad = || {
+            at(format!(
+                "\"{value}\" is not a value of {} \"{name}\"",
+                var.var_type.name()
+            ))
+        };
         match var.var_type {
             VarType::Real => {
                 let x: f64 = value.trim().parse().map_err(|_| bad())?;
-                values
-                    .set_reals_checked(&[vr], &[x], false)
-                    .map_err(at)?;
+                values.set_reals_checked(&[vr], &[x], false).map_err(at)?;
             }
             VarType::Integer => {
                 let text = value.trim();
@@ -103,7 +110,9 @@ pub(crate) fn apply(values: &mut Values, text: &str) -> Result<(), String> {
                     (Some(e), Err(_)) => e.value_of(text).ok_or_else(bad)?,
                     (None, Err(_)) => return Err(bad()),
                 };
-                values.set_integers_checked(&[vr], &[i], false).map_err(at)?;
+                values
+                    .set_integers_checked(&[vr], &[i], false)
+                    .map_err(at)?;
             }
             VarType::Boolean => {
                 let b = match value.trim() {
@@ -111,7 +120,9 @@ pub(crate) fn apply(values: &mut Values, text: &str) -> Result<(), String> {
                     "false" => false,
                     _ => return Err(bad()),
                 };
-                values.set_booleans_checked(&[vr], |_| b, false).map_err(at)?;
+                values
+                    .set_booleans_checked(&[vr], |_| b, false)
+                    .map_err(at)?;
             }
             VarType::String => {
                 let s = std::ffi::CString::new(value).map_err(|_| bad())?;

@@ -317,7 +317,11 @@ impl<M: Model> Component<M> {
                 )
             }
             Err(StepError::StopAt { at, why }) => {
-                self.time = if at.is_finite() { at.clamp(t, t + h) } else { t };
+                self.time = if at.is_finite() {
+                    at.clamp(t, t + h)
+                } else {
+                    t
+                };
                 self.terminate_requested = true;
                 self.phase = Phase::StepFailed;
                 self.fail(

@@ -88,6 +88,7 @@ mod state;
 mod values;
 mod variable;
 
+pub use defaults::{start_values_text, with_starts, START_VALUES_FILE};
 pub use error::{CallError, ImportError, LogMessage, PackageError};
 pub use ffi::Status;
 pub use glue::{resource_path, Snapshot};
@@ -97,7 +98,6 @@ pub use md_read::{
     ModelVariables, ParseError, ScalarVariable, SimpleType, TypeAttributes, TypeDefinitions,
     UnitDefinitions, UnitXml, Unknown, Unknowns,
 };
-pub use defaults::{start_values_text, with_starts, START_VALUES_FILE};
 pub use md_write::{model_description, model_description_with, TableError};
 pub use model::{Capabilities, DefaultExperiment, Environment, Model, ModelInfo, StepError};
 pub use native::NativeInstance;

@@ -186,7 +186,8 @@ fn describe<M: Model>(vars: Vec<crate::Variable>) -> Result<String, TableError> 
         }
         out.push_str("  </UnitDefinitions>\n");
     }
-    let mut enums: Vec<&crate::EnumType> = vars.iter().filter_map(|v| v.enumeration.as_ref()).collect();
+    let mut enums: Vec<&crate::EnumType> =
+        vars.iter().filter_map(|v| v.enumeration.as_ref()).collect();
     enums.sort_by(|a, b| a.name.cmp(&b.name));
     enums.dedup_by(|a, b| a.name == b.name);
     if !enums.is_empty() {

@@ -480,7 +480,10 @@ mod tests {
         assert!(e.contains("not finite"), "{e}");
         let w = v.set_reals_checked(&[7], &[f64::NAN], false).unwrap();
         assert!(w.is_some_and(|w| w.contains("input \"u\"")));
-        assert!(v.real(RealRef(7)).is_nan(), "an input's NaN reaches the model");
+        assert!(
+            v.real(RealRef(7)).is_nan(),
+            "an input's NaN reaches the model"
+        );
         let e = v.set_reals_checked(&[3], &[1.0], false).unwrap_err();
         assert!(e.contains("causality output"), "{e}");
         let e = v.set_reals_checked(&[0], &[1.0], true).unwrap_err();

@@ -434,9 +434,10 @@ pub(crate) fn check_table(vars: &[Variable]) -> Result<(), String> {
                     v.name, v.vr
                 ));
             }
-            let clash = vars.iter().filter_map(|w| w.enumeration.as_ref()).any(|f| {
-                f.name == e.name && f.items != e.items
-            });
+            let clash = vars
+                .iter()
+                .filter_map(|w| w.enumeration.as_ref())
+                .any(|f| f.name == e.name && f.items != e.items);
             if clash {
                 return Err(format!(
                     "enumeration type \"{}\" is declared with different items",

@@ -4,8 +4,8 @@
 //! per-period plant, bit for bit.
 
 use fmi2::{
-    BooleanRef, Capabilities, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef, StepError,
-    StringRef, Values, Variability, Variable,
+    BooleanRef, Capabilities, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo,
+    RealRef, StepError, StringRef, Values, Variability, Variable,
 };
 
 use crate::clock::WalkClock;

@@ -390,11 +390,7 @@ impl Api {
         let mut v = f64::NAN;
         // SAFETY: live handle; `v` is a valid out pointer.
         let s = st(unsafe {
-            (self.get_real_status)(
-                h.0,
-                crate::ffi::status_kind::LAST_SUCCESSFUL_TIME,
-                &mut v,
-            )
+            (self.get_real_status)(h.0, crate::ffi::status_kind::LAST_SUCCESSFUL_TIME, &mut v)
         });
         (s, v)
     }
