@@ -1,9 +1,11 @@
 //! Error types: [`CallError`] for a failing fmi2 call (native or imported), [`ImportError`] for
 //! loading an FMU, [`PackageError`] for writing one.
 
+#[cfg(feature = "import")]
 use std::path::PathBuf;
 
 use crate::ffi::Status;
+#[cfg(feature = "import")]
 use crate::md_read::ParseError;
 use crate::state::Call;
 
@@ -62,6 +64,7 @@ impl CallError {
 }
 
 /// Loading an FMU failed.
+#[cfg(feature = "import")]
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ImportError {
@@ -116,6 +119,7 @@ pub enum ImportError {
 }
 
 /// Writing an `.fmu` failed.
+#[cfg(feature = "import")]
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PackageError {

@@ -14,10 +14,11 @@
 //!   ([`Variable::enumeration`], read back with [`Values::item`]) get their `TypeDefinitions`.
 //!   In Initialization Mode the outputs read are the model's initial values for what was set.
 //! - [`model_description`] writes `modelDescription.xml` from the same table;
-//!   [`ModelDescription::parse`] reads one back, leniently.
-//! - [`package::write_fmu`] zips description, binary and resources into an `.fmu`.
-//! - Import: [`Fmu::load`] and [`Fmu::instantiate`] give an [`Instance`] that borrows its
-//!   [`Fmu`]; errors are [`ImportError`] and [`CallError`] (with the FMU's log messages).
+//!   `ModelDescription::parse` reads one back, leniently (feature `import`).
+//! - Feature `import` (the importer's dependencies: libloading, zip, quick-xml, tempfile; an FMU
+//!   binary builds without it): `package::write_fmu` zips description, binary and resources
+//!   into an `.fmu`; `Fmu::load` and `Fmu::instantiate` give an `Instance` that borrows its
+//!   `Fmu`; errors are `ImportError` and [`CallError`] (with the FMU's log messages).
 //! - [`Slave`] is what a master drives; both [`Instance`] and [`NativeInstance`] implement it,
 //!   so a run through the FMU and a native run are bit-identical.
 //!
@@ -75,13 +76,16 @@ mod error;
 pub mod export;
 pub mod ffi;
 mod glue;
+#[cfg(feature = "import")]
 mod import;
 mod log;
 mod macros;
+#[cfg(feature = "import")]
 mod md_read;
 mod md_write;
 mod model;
 mod native;
+#[cfg(feature = "import")]
 pub mod package;
 mod slave;
 mod state;
@@ -89,10 +93,14 @@ mod values;
 mod variable;
 
 pub use defaults::{start_values_text, with_starts, START_VALUES_FILE};
-pub use error::{CallError, ImportError, LogMessage, PackageError};
+pub use error::{CallError, LogMessage};
+#[cfg(feature = "import")]
+pub use error::{ImportError, PackageError};
 pub use ffi::Status;
 pub use glue::{resource_path, Snapshot};
+#[cfg(feature = "import")]
 pub use import::{Fmu, Instance, StateHandle};
+#[cfg(feature = "import")]
 pub use md_read::{
     CoSimulation, DefaultExperimentXml, EnumerationXml, ItemXml, ModelDescription, ModelStructure,
     ModelVariables, ParseError, ScalarVariable, SimpleType, TypeAttributes, TypeDefinitions,

@@ -1,5 +1,5 @@
 //! [`Slave`]: what a co-simulation master needs from an instance, implemented by an imported
-//! FMU ([`crate::Instance`]) and by a model run in process ([`crate::NativeInstance`]).
+//! FMU (`Instance`, feature `import`) and by a model run in process ([`crate::NativeInstance`]).
 
 use crate::error::CallError;
 
