@@ -370,12 +370,12 @@ mod tests {
     fn parameters_are_the_runners_typed_by_the_table() {
         let s = kicking();
         let ssd = system_structure(&s, neash(&s)).unwrap();
-        // dec = 29.0 and neash_rho = 25.0 in the file; max_episodes and the strings by the runner.
+        // dec = 29.0 and neash_rho = 25.0 in the file; max_episodes and the Enumerations by the runner.
         for p in [
             "name=\"dec\"><ssv:Real value=\"29.0\"/>",
             "name=\"neash_rho\"><ssv:Real value=\"25.0\"/>",
-            "name=\"scheme\"><ssv:String value=\"NeASh\"/>",
-            "name=\"source\"><ssv:String value=\"kicking-hq\"/>",
+            "name=\"scheme\"><ssv:Enumeration value=\"NeASh\"/>",
+            "name=\"source\"><ssv:Enumeration value=\"kicking-hq\"/>",
             "name=\"max_episodes\"><ssv:Integer value=\"2000\"/>",
             "name=\"noise\"><ssv:Real value=\"0.01\"/>",
         ] {

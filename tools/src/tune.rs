@@ -190,6 +190,9 @@ pub fn climb(
 fn dimension(scenario: &Scenario, scheme: usize, name: &str) -> anyhow::Result<Dimension> {
     let vars = ControllerModel::variables();
     let var = find_parameter(&vars, "DrlController", name).map_err(anyhow::Error::msg)?;
+    if var.enumeration.is_some() {
+        bail!("parameter \"{name}\" is an Enumeration; only numbers can be climbed");
+    }
     if !matches!(var.var_type, VarType::Real | VarType::Integer) {
         bail!(
             "parameter \"{name}\" is a {}; only numbers can be climbed",
