@@ -8,7 +8,7 @@
 //!
 //! The file has one `name = value` line per parameter (`#` starts a comment line): a Real or
 //! Integer as a number, an Enumeration as its item name, a Boolean as `true` or `false`, a
-//! String as the rest of the line.
+//! String as the rest of the line after the one space that follows `=`.
 
 use crate::md_write::TableError;
 use crate::values::Values;
@@ -85,7 +85,8 @@ pub(crate) fn apply(values: &mut Values, text: &str) -> Result<(), String> {
         let (name, value) = line
             .split_once('=')
             .ok_or_else(|| at("expected name = value".into()))?;
-        let (name, value) = (name.trim(), value.trim_start());
+        // One space after `=` separates; a String keeps every character after it.
+        let (name, value) = (name.trim(), value.strip_prefix(' ').unwrap_or(value));
         let var = values
             .variables()
             .iter()
