@@ -66,7 +66,12 @@
 //! assert_eq!(y, [1.5]);
 //! // A NaN input is accepted with fmi2Warning and reaches the model, whose guard handles it.
 //! sim.set_real(&[U.0], &[f64::NAN])?;
-//! assert!(fmi2::model_description::<Integrator>()?.contains("<Unknown index=\"3\"/>"));
+//! // The model declares no capabilities (Capabilities::MINIMAL): a fixed step, which the glue
+//! // holds it to, and the description says so.
+//! assert!(sim.do_step(0.5, 0.25).is_err());
+//! let xml = fmi2::model_description::<Integrator>()?;
+//! assert!(xml.contains("canHandleVariableCommunicationStepSize=\"false\""));
+//! assert!(xml.contains("<Unknown index=\"3\" dependencies=\"\"/>"), "no direct feedthrough");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
