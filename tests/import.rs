@@ -119,10 +119,9 @@ fn misuse_through_the_importer_is_an_error_and_the_library_lives_on() {
         "enterInitializationMode twice"
     );
     p.exit_initialization_mode().expect("exit");
-    let err = p
-        .set_real(&[pvr::VX.0], &[f64::NAN])
-        .expect_err("NaN input");
-    assert!(format!("{err:?}").contains("not finite"), "{err:?}");
+    // A NaN command reaches the plant (fmi2Warning), which runs it as 0 and flags a fault.
+    p.set_real(&[pvr::VX.0], &[f64::NAN])
+        .expect("a NaN input is accepted with a warning");
     assert!(
         p.set_real(&[pvr::OBS[0].0], &[1.0]).is_err(),
         "setReal of an output"
@@ -159,8 +158,14 @@ fn controller_rejects_a_wrong_scheme_at_initialization() {
     let mut c = fmu.instantiate("bad", false, true).expect("instantiate");
     Slave::setup_experiment(&mut c, 0.0, None).expect("setup");
     c.enter_initialization_mode().expect("enter");
-    c.set_string(&[cvr::SCHEME.0], &["Nope"])
-        .expect("a string parameter");
-    let err = c.exit_initialization_mode().expect_err("an unknown scheme");
-    assert!(format!("{err:?}").contains("Nope"), "{err:?}");
+    // The scheme is an Enumeration: a value that is not one of its items is refused at once.
+    let err = c
+        .set_integer(&[cvr::SCHEME.0], &[9])
+        .expect_err("no scheme has the value 9");
+    assert!(
+        err.mentions("\"scheme\" (vr 21) is outside [1, 5]"),
+        "{err}"
+    );
+    c.exit_initialization_mode()
+        .expect("the instance lives on with its default scheme");
 }

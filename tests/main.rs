@@ -5,6 +5,7 @@
 //!   restore keeps the instance's one telemetry session.
 //! - `reference`: the models still produce their checked-in reference trajectories.
 //! - `runner`: `--via fmu` equals `--via native`, and the same seed gives the same run.
+//! - `simulate`: `naodrl simulate` on the fmi2 fixture: off-grid stop, discard, String outputs.
 //! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run;
 //!   a resume with another plan is refused.
 
@@ -12,4 +13,5 @@ mod import;
 mod reference;
 mod resume;
 mod runner;
+mod simulate;
 mod states;

@@ -1,11 +1,14 @@
-//! `NaoPlant`: the [`Plant`] behind the FMI 2.0 glue of [`fmi2`]. One communication step is
-//! one control period; the step size must equal the walk period (0.2 s by default).
+//! `NaoPlant`: the [`Plant`] behind the FMI 2.0 glue of [`fmi2`]. A communication step may
+//! have any size: the [`WalkClock`] keeps the walk period (0.2 s by default) inside the plant,
+//! latching the command at each walk-step boundary. At one period per step it is the plain
+//! per-period plant, bit for bit.
 
 use fmi2::{
-    BooleanRef, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo, RealRef, StepError,
-    StringRef, Values, Variability, Variable,
+    BooleanRef, Capabilities, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo,
+    RealRef, StepError, StringRef, Values, Variability, Variable,
 };
 
+use crate::clock::WalkClock;
 use crate::{DribblingParams, KickingParams, MountainCarParams, Readings};
 use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 
@@ -77,31 +80,38 @@ pub mod vr {
     /// Output: with `done`, the end is a truncation (the learners bootstrap).
     pub const TRUNCATED: BooleanRef = BooleanRef(5);
 
-    /// Parameter: task.
-    pub const TASK: StringRef = StringRef(0);
+    /// Parameter: task (Enumeration of [`TASKS`]).
+    pub const TASK: IntegerRef = IntegerRef(20);
+    /// The items of `task`, in value order (1, 2, ...).
+    pub const TASKS: [&str; 3] = ["kicking", "dribbling", "mountain-car-3d"];
     /// Parameter: a whole plant configuration as TOML.
     pub const CONFIG: StringRef = StringRef(1);
-    /// Parameters: the reading of the task and its behaviour switches (see `Readings`).
-    pub const MODEL: StringRef = StringRef(2);
+    /// Parameters: the reading of the task and its behaviour switches (see `Readings`), as
+    /// Enumerations whose first item keeps the configuration's (or the model's) choice.
+    pub const MODEL: IntegerRef = IntegerRef(21);
     /// Parameter: what the push is measured against.
-    pub const PUSH_REFERENCE: StringRef = StringRef(3);
+    pub const PUSH_REFERENCE: IntegerRef = IntegerRef(22);
     /// Parameter: the speed-noise reading.
-    pub const SPEED_NOISE: StringRef = StringRef(4);
+    pub const SPEED_NOISE: IntegerRef = IntegerRef(23);
     /// Parameter: which tests end a kicking episode.
-    pub const ENDS: StringRef = StringRef(5);
+    pub const ENDS: IntegerRef = IntegerRef(24);
     /// Parameter: which ends bootstrap.
-    pub const END_SIGNAL: StringRef = StringRef(6);
+    pub const END_SIGNAL: IntegerRef = IntegerRef(25);
     /// Parameter: the kicked ball's roll.
-    pub const ROLL_OUT: StringRef = StringRef(7);
+    pub const ROLL_OUT: IntegerRef = IntegerRef(26);
     /// Parameter: the reward.
-    pub const REWARD: StringRef = StringRef(8);
+    pub const REWARD: IntegerRef = IntegerRef(27);
 }
 use vr::*;
 
 /// The `NaoPlant` FMU model.
 pub struct PlantModel {
     plant: Plant,
+    clock: WalkClock,
 }
+
+/// Bytes of the [`WalkClock`] in front of the plant's snapshot in a saved FMU state.
+const CLOCK_BYTES: usize = 33;
 
 fn out(name: &str, h: RealRef, unit: &str, description: &str) -> Variable {
     Variable::real(name, h.0)
@@ -126,11 +136,30 @@ fn flag(name: &str, h: BooleanRef, description: &str) -> Variable {
         .description(description)
 }
 
-fn choice(name: &str, h: StringRef, description: &str) -> Variable {
-    Variable::string(name, h.0)
+/// The item of a reading Enumeration that keeps the configuration's or the model's choice.
+const KEEP: &str = "model";
+
+/// A reading switch: an Enumeration of [`KEEP`] then `items`, starting at [`KEEP`].
+fn choice(
+    name: &str,
+    h: IntegerRef,
+    type_name: &str,
+    items: &[&str],
+    description: &str,
+) -> Variable {
+    let all: Vec<&str> = std::iter::once(KEEP).chain(items.iter().copied()).collect();
+    Variable::enumeration(name, h.0, type_name, &all)
         .parameter()
-        .start("")
+        .start_item(KEEP)
         .description(description)
+}
+
+/// An Enumeration's item, or "" for [`KEEP`] (what [`Readings`] takes as "keep").
+fn reading(v: &Values, h: IntegerRef) -> &str {
+    match v.item(h) {
+        KEEP => "",
+        item => item,
+    }
 }
 
 /// The configuration the parameters in `v` describe.
@@ -141,7 +170,7 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
     } else {
         toml::from_str(toml_text).map_err(|e| format!("parameter config: {e}"))?
     };
-    let task = v.string(TASK);
+    let task = v.item(TASK);
     config.task = match (task, config.task) {
         ("kicking", t @ TaskConfig::Kicking(_)) => t,
         ("kicking", _) => TaskConfig::Kicking(KickingParams::default()),
@@ -157,13 +186,13 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
     };
     // The model first: it replaces the task's parameters, which the ones below then set.
     Readings {
-        model: v.string(MODEL),
-        push_reference: v.string(PUSH_REFERENCE),
-        speed_noise: v.string(SPEED_NOISE),
-        ends: v.string(ENDS),
-        end_signal: v.string(END_SIGNAL),
-        roll_out: v.string(ROLL_OUT),
-        reward: v.string(REWARD),
+        model: reading(v, MODEL),
+        push_reference: reading(v, PUSH_REFERENCE),
+        speed_noise: reading(v, SPEED_NOISE),
+        ends: reading(v, ENDS),
+        end_signal: reading(v, END_SIGNAL),
+        roll_out: reading(v, ROLL_OUT),
+        reward: reading(v, REWARD),
         goal_half_width: v.real(GOAL_HALF_WIDTH),
         start_phi_min: v.real(START_PHI_MIN),
         failure_penalty: v.real(FAILURE_PENALTY),
@@ -374,9 +403,9 @@ impl Model for PlantModel {
                  5 ball out, 6 gamma limit, 7 phi limit, 8 timeout, 9 target reached, \
                  10 both at goal, 11 step limit",
             ),
-            Variable::string("task", TASK.0)
+            Variable::enumeration("task", TASK.0, "Task", &TASKS)
                 .parameter()
-                .start("kicking")
+                .start_item("kicking")
                 .description("kicking, dribbling or mountain-car-3d"),
             Variable::integer("seed", SEED.0)
                 .parameter()
@@ -471,41 +500,55 @@ impl Model for PlantModel {
             choice(
                 "model",
                 MODEL,
+                "Model",
+                &["eq2", "eq6", "authors-2d"],
                 "the task's reading: kicking eq2 or authors-2d, dribbling eq6 or authors-2d; \
-                 empty: config's (eq2, eq6 by default)",
+                 model: the config's (eq2, eq6 by default)",
             ),
             choice(
                 "push_reference",
                 PUSH_REFERENCE,
-                "bearing or ball-direction (the authors'); empty: the model's",
+                "PushReference",
+                &["bearing", "ball-direction"],
+                "bearing or ball-direction (the authors'); model: the model's",
             ),
             choice(
                 "speed_noise",
                 SPEED_NOISE,
-                "absolute or scaled (the authors' NOISE-scaled clip, fed back); empty: the \
+                "SpeedNoise",
+                &["absolute", "scaled"],
+                "absolute or scaled (the authors' NOISE-scaled clip, fed back); model: the \
                  model's",
             ),
             choice(
                 "ends",
                 ENDS,
-                "kicking: eq2 or authors (no angle ends, robot out on one side); empty: the \
+                "KickEnds",
+                &["eq2", "authors"],
+                "kicking: eq2 or authors (no angle ends, robot out on one side); model: the \
                  model's",
             ),
             choice(
                 "end_signal",
                 END_SIGNAL,
+                "EndSignal",
+                &["semantic", "bootstrap"],
                 "semantic (only the timeout bootstraps) or bootstrap (every end, the \
-                 authors'); empty: the model's",
+                 authors'); model: the model's",
             ),
             choice(
                 "roll_out",
                 ROLL_OUT,
-                "kicking: instant or real-time (the authors'); empty: the model's",
+                "RollOut",
+                &["instant", "real-time"],
+                "kicking: instant or real-time (the authors'); model: the model's",
             ),
             choice(
                 "reward",
                 REWARD,
-                "kicking eq2 or authors; dribbling eq6 or graded; empty: the model's",
+                "Reward",
+                &["eq2", "authors", "eq6", "graded"],
+                "kicking eq2 or authors; dribbling eq6 or graded; model: the model's",
             ),
             Variable::string("config", CONFIG.0)
                 .parameter()
@@ -520,40 +563,71 @@ impl Model for PlantModel {
         let config = read_config(values)?;
         let seed = values.integer(SEED) as u32 as u64;
         let plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
-        let model = PlantModel { plant };
+        let model = PlantModel {
+            plant,
+            clock: WalkClock::default(),
+        };
         model.write_outputs(values);
         Ok(model)
     }
 
     fn do_step(&mut self, v: &mut Values, _time: f64, step: f64) -> Result<(), StepError> {
-        // The mountain car is a discrete-time map: one step per communication step.
-        let soccer = !matches!(self.plant.config().task, TaskConfig::MountainCar3d(_));
-        let period = self.plant.control_period();
-        if soccer && (step - period).abs() > 1e-9 * period.max(1.0) {
-            return Err(StepError::Fail(format!(
-                "communication step size {step} s differs from the control period {period} s"
-            )));
-        }
         let n = self.plant.n_actions();
-        let action = [v.real(VX), v.real(VY), v.real(VTHETA)];
-        self.plant.step(&action[..n]);
+        let command = [v.real(VX), v.real(VY), v.real(VTHETA)];
+        if matches!(self.plant.config().task, TaskConfig::MountainCar3d(_)) {
+            // The mountain car is a discrete-time map: one step per communication step.
+            self.plant.step(&command[..n]);
+            self.write_outputs(v);
+            return Ok(());
+        }
+        let period = self.plant.control_period();
+        let plant = &mut self.plant;
+        let mut rewards = [0.0; 3];
+        let advance = self.clock.advance(period, step, command, |latched| {
+            let o = plant.step(&latched[..n]);
+            for (sum, r) in rewards.iter_mut().zip(o.rewards) {
+                *sum += r;
+            }
+            o.done
+        });
         self.write_outputs(v);
+        if advance.periods != 1 {
+            // Several periods (or none) in one step: the step's reward is their sum, and `done`
+            // says whether one of them ended the episode.
+            for (h, r) in REWARDS.iter().zip(rewards) {
+                v.set_real(*h, r);
+            }
+            v.set_boolean(DONE, advance.done);
+            v.set_boolean(TRUNCATED, advance.done && self.plant.output().truncated);
+        }
         Ok(())
     }
 
-    const CAN_SAVE: bool = true;
+    const CAPABILITIES: Capabilities = Capabilities {
+        variable_step_size: true,
+        get_and_set_state: true,
+        serialize_state: true,
+        only_one_instance_per_process: false,
+    };
 
     fn save(&self) -> Result<Vec<u8>, String> {
-        Ok(self.plant.snapshot())
+        let mut bytes = self.clock.to_bytes().to_vec();
+        bytes.extend_from_slice(&self.plant.snapshot());
+        Ok(bytes)
     }
 
     fn load(values: &Values, _env: &Environment, bytes: &[u8]) -> Result<Self, String> {
         let config = read_config(values)?;
         let seed = values.integer(SEED) as u32 as u64;
         let mut plant = Plant::new(config, seed).map_err(|e| format!("configuration: {e}"))?;
+        if bytes.len() < CLOCK_BYTES {
+            return Err(format!("FMU state: {} bytes are too few", bytes.len()));
+        }
+        let (clock, snapshot) = bytes.split_at(CLOCK_BYTES);
+        let clock = WalkClock::from_bytes(clock).ok_or("FMU state: bad walk clock bytes")?;
         plant
-            .restore(bytes)
+            .restore(snapshot)
             .map_err(|e| format!("FMU state: {e}"))?;
-        Ok(PlantModel { plant })
+        Ok(PlantModel { plant, clock })
     }
 }
