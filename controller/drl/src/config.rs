@@ -177,6 +177,9 @@ pub enum CrlReward {
     Mean,
     /// The reward of one agent.
     Agent(usize),
+    /// The smallest reward: the 3D mountain car's joint reward in the authors' code, -1 until
+    /// every coordinate is at its goal.
+    Min,
 }
 
 /// The centralized learner of [`Scheme::Crl`]; its actions are the product of the agents'.

@@ -244,7 +244,7 @@ pub fn mountain_car(scheme: Scheme) -> ControllerConfig {
             state: vec![0, 1, 2, 3],
             features: FeatureConfig::rbf(vec![xa, va, xa, va]),
             sarsa,
-            reward: CrlReward::Mean,
+            reward: CrlReward::Min,
         }),
     }
 }

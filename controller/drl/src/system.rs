@@ -212,6 +212,7 @@ impl System {
             let r = match self.crl_reward {
                 CrlReward::Mean => rewards.iter().sum::<f64>() / rewards.len() as f64,
                 CrlReward::Agent(i) => rewards[i],
+                CrlReward::Min => rewards.iter().copied().fold(f64::INFINITY, f64::min),
             };
             let u = &mut self.units[0];
             u.learner
