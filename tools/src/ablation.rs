@@ -163,7 +163,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Vec<AblationRow>> {
         eprintln!("== variant {}: {}", k, variant.name);
         let plan = runner::plan(&args_for, scenario, &out)?;
         let summary = runner::run(&plan)?;
-        rows.extend(rows_of(&variant.name, &summary));
+        let first = args_for.schemes.first().map(String::as_str);
+        rows.extend(rows_of(&variant.name, &summary, first));
     }
     let md = markdown(&rows, &args.scenario);
     std::fs::create_dir_all(&args.out)?;
@@ -176,9 +177,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Vec<AblationRow>> {
     Ok(rows)
 }
 
-/// The rows of one variant's summary, compared with its first scheme.
-pub fn rows_of(variant: &str, summary: &Summary) -> Vec<AblationRow> {
-    let Some(first) = summary.schemes.first() else {
+/// The rows of one variant's summary, compared with the scheme `first` (default: the
+/// summary's first).
+pub fn rows_of(variant: &str, summary: &Summary, first: Option<&str>) -> Vec<AblationRow> {
+    let named = first.and_then(|n| summary.schemes.iter().find(|s| s.name == n));
+    let Some(first) = named.or(summary.schemes.first()) else {
         return Vec::new();
     };
     summary
@@ -308,7 +311,7 @@ source = "kicking-hq"
                 line("CoSh", 45.0, 1.0, None),
             ],
         };
-        let rows = rows_of("v", &summary);
+        let rows = rows_of("v", &summary, None);
         assert_eq!(rows[0].final_gain, 0.0);
         assert_eq!((rows[1].final_gain, rows[1].final_gain_se), (14.0, 5.0));
         assert_eq!(rows[1].time_ratio, Some(0.5));
