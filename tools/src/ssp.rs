@@ -353,7 +353,7 @@ mod tests {
         let ssd = system_structure(&s, neash(&s)).unwrap();
         let to_controller = ssd.matches("startElement=\"plant\"").count();
         let to_plant = ssd.matches("startElement=\"controller\"").count();
-        assert_eq!((to_controller, to_plant), (8, 3), "{ssd}");
+        assert_eq!((to_controller, to_plant), (9, 3), "{ssd}");
         for name in [
             "rho",
             "gamma",
@@ -363,6 +363,7 @@ mod tests {
             "reward_y",
             "reward_theta",
             "done",
+            "truncated",
         ] {
             assert!(ssd.contains(&format!(
                 "startElement=\"plant\" startConnector=\"{name}\" endElement=\"controller\" \
