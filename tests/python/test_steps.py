@@ -6,7 +6,9 @@ boundary. So at steps of 0.1, 0.12 or 0.4 s the plant passes through the same st
 0.2 s run at the times both grids share, with the rewards of a step summed.
 """
 
+from pathlib import Path
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -42,7 +44,7 @@ def first_done(r):
 def test_fmpy_simulate_without_a_step_size_runs_the_plant_to_300_s(plant_fmu, scratch):
     out = scratch / "plant-300.csv"
     subprocess.run(
-        ["fmpy", "simulate", plant_fmu, "--stop-time", "300", "--output-file", str(out)],
+        [str(Path(sys.executable).parent / "fmpy"), "simulate", plant_fmu, "--stop-time", "300", "--output-file", str(out)],
         check=True,
     )
     r = np.genfromtxt(out, delimiter=",", names=True)
