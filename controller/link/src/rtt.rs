@@ -80,25 +80,7 @@ pub fn measure_bridge_rtt(n: usize, endpoint: &str) -> Result<RttStats, LinkErro
         ros2_twist: None,
     };
     let bridge = Bridge::start(&bridge_side, &config, |s: &RobotState| [s.rho, 0.0, 0.0])?;
-    let (tx, rx) = mpsc::channel::<WalkCommand>();
-    let s = robot_side.session();
-    let _sub = s
-        .declare_subscriber(keys::walk_command(&robot)?)
-        .callback(move |sample| {
-            if let Ok(cmd) = WalkCommand::decode(&sample.payload().to_bytes()) {
-                // The receiver lives until the end of the measurement.
-                let _ = tx.send(cmd);
-            }
-        })
-        .wait()
-        .map_err(LinkError::zenoh("declare rtt subscriber"))?;
-    let publisher = s
-        .declare_publisher(keys::state(&robot)?)
-        .congestion_control(CongestionControl::Block)
-        .priority(Priority::RealTime)
-        .express(true)
-        .wait()
-        .map_err(LinkError::zenoh("declare rtt publisher"))?;
+    let (_sub, publisher, rx) = robot_end(robot_side.session(), &robot, CongestionControl::Block)?;
     let timeout = Duration::from_millis(REPLY_TIMEOUT_MS);
     let mut samples = Vec::with_capacity(n);
     let mut state = RobotState {
@@ -150,6 +132,42 @@ pub fn measure_bridge_rtt(n: usize, endpoint: &str) -> Result<RttStats, LinkErro
     Ok(RttStats::from_samples(samples))
 }
 
+/// The robot's end of a measurement on `s`: every walk command for `robot` into a channel
+/// (keep the subscriber alive while reading it), and a real-time state publisher.
+#[allow(clippy::type_complexity)] // The three handles the two measurements use.
+fn robot_end(
+    s: &zenoh::Session,
+    robot: &str,
+    congestion: CongestionControl,
+) -> Result<
+    (
+        zenoh::pubsub::Subscriber<()>,
+        zenoh::pubsub::Publisher<'static>,
+        mpsc::Receiver<WalkCommand>,
+    ),
+    LinkError,
+> {
+    let (tx, rx) = mpsc::channel::<WalkCommand>();
+    let sub = s
+        .declare_subscriber(keys::walk_command(robot)?)
+        .callback(move |sample| {
+            if let Ok(cmd) = WalkCommand::decode(&sample.payload().to_bytes()) {
+                // The receiver lives until the end of the measurement.
+                let _ = tx.send(cmd);
+            }
+        })
+        .wait()
+        .map_err(LinkError::zenoh("declare robot-side subscriber"))?;
+    let publisher = s
+        .declare_publisher(keys::state(robot)?)
+        .congestion_control(congestion)
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(LinkError::zenoh("declare robot-side publisher"))?;
+    Ok((sub, publisher, rx))
+}
+
 /// Measures `restarts` robot restarts against one running bridge on the loopback
 /// `endpoint`: each time a new robot session (a new zenoh session, a new session id, seq
 /// again at 1, after the previous one reached seq 100) sends a state every `period_ms`
@@ -176,24 +194,8 @@ pub fn measure_restart_to_walk(
     let mut samples = Vec::with_capacity(restarts);
     for _ in 0..restarts {
         let robot_side = LinkSession::open(&cfg)?;
-        let (tx, rx) = mpsc::channel::<WalkCommand>();
-        let s = robot_side.session();
-        let _sub = s
-            .declare_subscriber(keys::walk_command(&robot)?)
-            .callback(move |sample| {
-                if let Ok(cmd) = WalkCommand::decode(&sample.payload().to_bytes()) {
-                    let _ = tx.send(cmd);
-                }
-            })
-            .wait()
-            .map_err(LinkError::zenoh("declare restart subscriber"))?;
-        let publisher = s
-            .declare_publisher(keys::state(&robot)?)
-            .congestion_control(CongestionControl::Drop)
-            .priority(Priority::RealTime)
-            .express(true)
-            .wait()
-            .map_err(LinkError::zenoh("declare restart publisher"))?;
+        let (_sub, publisher, rx) =
+            robot_end(robot_side.session(), &robot, CongestionControl::Drop)?;
         let mut state = RobotState {
             session: crate::peer::new_session_id(),
             robot_id: robot.clone(),

@@ -211,38 +211,38 @@ mod tests {
         assert_eq!(changes, vec![0, 5, 10, 15]);
     }
 
-    #[test]
-    fn speed_noise_stays_inside_its_bounds() {
+    /// 10,000 noisy executions of the command [100, 50, 20] at clip scale `bound_scale`: the
+    /// executed vx and vtheta ranges.
+    fn executed_ranges(bound_scale: f64) -> ([f64; 2], [f64; 2]) {
         let (w, r) = (WalkParams::default(), RealismParams::default());
         let mut walk = Walk::standing(Isometry2::identity());
         walk.command = [100.0, 50.0, 20.0];
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        let (mut vx, mut vth) = ([f64::MAX, f64::MIN], [f64::MAX, f64::MIN]);
         for _ in 0..10_000 {
-            let v = walk.noisy_command(&w, &r, 1.0, &mut rng);
-            assert!(v[0] >= 85.0 - 1e-9 && v[0] <= 115.0 + 1e-9);
-            assert!(v[2] >= 19.4 - 1e-9 && v[2] <= 20.6 + 1e-9);
-            lo = lo.min(v[0]);
-            hi = hi.max(v[0]);
+            let v = walk.noisy_command(&w, &r, bound_scale, &mut rng);
+            vx = [vx[0].min(v[0]), vx[1].max(v[0])];
+            vth = [vth[0].min(v[2]), vth[1].max(v[2])];
         }
+        (vx, vth)
+    }
+
+    #[test]
+    fn speed_noise_stays_inside_its_bounds() {
+        let ([lo, hi], [tlo, thi]) = executed_ranges(1.0);
+        assert!(lo >= 85.0 - 1e-9 && hi <= 115.0 + 1e-9, "{lo} {hi}");
+        assert!(tlo >= 19.4 - 1e-9 && thi <= 20.6 + 1e-9, "{tlo} {thi}");
         assert!(lo < 85.0 + 1e-9 && hi > 115.0 - 1e-9, "the clip is reached");
     }
 
     #[test]
     fn noise_clip_scaled_by_noise_is_a_thousandth_of_the_absolute_one() {
         // NOISE = 0.01: the vx factor stays within 1 +- 0.0015, the vtheta one 1 +- 0.0003.
-        let (w, r) = (WalkParams::default(), RealismParams::default());
-        let mut walk = Walk::standing(Isometry2::identity());
-        walk.command = [100.0, 50.0, 20.0];
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-        for _ in 0..10_000 {
-            let v = walk.noisy_command(&w, &r, 0.01, &mut rng);
-            assert!((v[0] / 100.0 - 1.0).abs() <= 0.0015 + 1e-12, "{}", v[0]);
-            assert!((v[2] / 20.0 - 1.0).abs() <= 0.0003 + 1e-12, "{}", v[2]);
-            lo = lo.min(v[0]);
-            hi = hi.max(v[0]);
-        }
+        let ([lo, hi], [tlo, thi]) = executed_ranges(0.01);
+        assert!((lo / 100.0 - 1.0).abs() <= 0.0015 + 1e-12, "{lo}");
+        assert!((hi / 100.0 - 1.0).abs() <= 0.0015 + 1e-12, "{hi}");
+        assert!((tlo / 20.0 - 1.0).abs() <= 0.0003 + 1e-12, "{tlo}");
+        assert!((thi / 20.0 - 1.0).abs() <= 0.0003 + 1e-12, "{thi}");
         // 0.3 N almost always leaves +-0.15 %: the clip is what bounds the factor.
         assert!(lo < 99.85 + 1e-9 && hi > 100.15 - 1e-9, "{lo} {hi}");
     }
