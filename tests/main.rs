@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per concern.
 //!
+//! - `authors_learner`: the learner's updates and Q equal the authors' code on their data.
 //! - `import`: our importer loads both packed FMUs and steps them like the native models.
 //! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit, and a
 //!   restore keeps the instance's one telemetry session.
@@ -9,9 +10,11 @@
 //! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run;
 //!   a resume with another plan is refused.
 
+mod authors_learner;
 mod import;
 mod reference;
 mod resume;
 mod runner;
 mod simulate;
+mod reference_data;
 mod states;

@@ -99,6 +99,20 @@ pub enum NeashSpread {
     Rho,
 }
 
+/// What an episode's first action is (and the first after an interruption, when no
+/// `(s, a)` is pending).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FirstAction {
+    /// Chosen like every other action (exploration, transfer, greedy).
+    #[default]
+    Select,
+    /// Each agent's first action of its set, with no draw: the authors' code opens every
+    /// episode with index 1 (1-based) of each agent, (0, -70, -30) in kicking (reference
+    /// data, `hq-grid-trajectories.csv`, step 1).
+    Fixed,
+}
+
 /// Exploration and transfer schedule and rules, shared by all agents.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -123,6 +137,8 @@ pub struct ExplorationParams {
     pub neash_exploit: NeashExploit,
     /// How NeASh's rho sets its spread (default range / rho).
     pub neash_spread: NeashSpread,
+    /// The first action of an episode (default: selected).
+    pub first_action: FirstAction,
 }
 
 impl Default for ExplorationParams {
@@ -137,6 +153,7 @@ impl Default for ExplorationParams {
             random_ties: true,
             neash_exploit: NeashExploit::Nearby,
             neash_spread: NeashSpread::RangeOverRho,
+            first_action: FirstAction::Select,
         }
     }
 }

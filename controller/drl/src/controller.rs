@@ -17,6 +17,14 @@
 //!
 //! With no pending pair or learning off, a truncation selects nothing (no draws).
 //!
+//! [`Controller::step_without_update`] is a step on which nothing is learned (the authors'
+//! roll-out after a push): `a'` is selected as usual and becomes pending with `obs`, no
+//! update happens, and the learners' step factors move on. The next update therefore lands
+//! on the latest pair, and earlier pairs get its reward only through their traces.
+//!
+//! With [`crate::FirstAction::Fixed`], the action at a step with no pending pair is each
+//! agent's first (no draw).
+//!
 //! Non-finite inputs: [`Controller::try_step`] checks the lengths and that every observation
 //! and reward is finite before touching any state, and returns a [`StepError`] otherwise,
 //! with the controller unchanged. [`Controller::step`] turns a rejection into the zero
@@ -32,7 +40,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
-use crate::config::{ConfigError, ControllerConfig, Scheme};
+use crate::config::{ConfigError, ControllerConfig, FirstAction, Scheme};
 use crate::policy_file::{self, PolicyError, PolicyFile, RunState};
 use crate::system::{StepCtx, System};
 
@@ -179,6 +187,24 @@ impl Controller {
         self.step_checked(obs, rewards, end)
     }
 
+    /// A step that learns nothing (see the module doc); rejected inputs give the zero
+    /// action, as in [`step`](Self::step).
+    pub fn step_without_update(&mut self, obs: &[f64], rewards: &[f64]) -> &[f64] {
+        if self.check(obs, rewards).is_err() {
+            self.rejected += 1;
+            self.pending = false;
+            self.sys.clear_traces();
+            return &self.zero;
+        }
+        self.select(obs);
+        if self.pending && self.learning {
+            self.sys.hold();
+        }
+        self.sys.commit();
+        self.pending = true;
+        &self.out
+    }
+
     /// One control step, or the reason its inputs were rejected (nothing changed then).
     pub fn try_step(
         &mut self,
@@ -233,13 +259,18 @@ impl Controller {
             _ => {}
         }
         self.set_episode(self.episode + 1);
-        self.sys.clear_traces();
+        self.sys.begin_episode();
         self.pending = false;
         &self.zero
     }
 
-    /// Selects the actions for `obs` into `out` (the source's first, when the scheme has one).
+    /// Selects the actions for `obs` into `out` (the source's first, when the scheme has one;
+    /// the fixed first action when no pair is pending and the configuration says so).
     fn select(&mut self, obs: &[f64]) {
+        if !self.pending && self.config.exploration.first_action == FirstAction::Fixed {
+            self.sys.select_first(obs, &mut self.out);
+            return;
+        }
         if let Some(src) = self
             .config
             .source
@@ -358,7 +389,7 @@ impl Controller {
             u.learner.set_weights(&t.weights);
         }
         self.set_episode(file.episode);
-        self.sys.clear_traces();
+        self.sys.begin_episode();
         self.pending = false;
         Ok(())
     }

@@ -5,9 +5,9 @@
 //! ```text
 //! offset  size  field
 //! 0       8     magic: b"NAODRLPF" (policy) or b"NAODRLSS" (snapshot)
-//! 8       4     format version, u32 (currently 2; version 1 files predate the draw
-//!               sharing, exploration rule, NeASh and raw-trace settings of the
-//!               configuration and the pending set's `norm`, and are refused)
+//! 8       4     format version, u32 (currently 3; version 2 snapshots lack the step
+//!               factor, version 1 files the draw sharing, exploration rule, NeASh and
+//!               raw-trace settings and the pending set's `norm`: both are refused)
 //! 12      8     body length B, u64
 //! 20      B     body
 //! 20+B    8     FNV-1a 64 of bytes [0, 20+B), u64
@@ -21,7 +21,7 @@
 //!   u8 learning, u8 pending, u64 rejected steps, u64 learning updates
 //!   32 bytes ChaCha8 seed, u64 stream, u128 word position
 //!   per table: u32 pending action, u32 n, n x (u32 feature, f64 phi) pending features,
-//!              f64 norm of the pending features (their raw sum),
+//!              f64 norm of the pending features (their raw sum), f64 step factor,
 //!              u32 m, m x (u32 feature, u32 action, f64 value) traces
 //! ```
 //!
@@ -38,7 +38,7 @@ pub const POLICY_MAGIC: [u8; 8] = *b"NAODRLPF";
 /// Magic of a snapshot.
 pub const SNAPSHOT_MAGIC: [u8; 8] = *b"NAODRLSS";
 /// Format version written and read.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER: usize = 20;
 
 /// Why a policy file or snapshot cannot be used.
@@ -132,6 +132,8 @@ pub struct UnitState {
     pub prev_phi: Vec<f64>,
     /// Their normalisation (raw sum; 1 when not normalised).
     pub prev_norm: f64,
+    /// The learner's step factor ([`crate::sarsa::SarsaParams::step_ramp`]).
+    pub step_factor: f64,
     /// Trace triples `(feature, action, value)`.
     pub traces: Vec<(u32, u32, f64)>,
 }
@@ -242,6 +244,7 @@ pub fn encode_snapshot(
             b.extend_from_slice(&p.to_le_bytes());
         }
         b.extend_from_slice(&u.prev_norm.to_le_bytes());
+        b.extend_from_slice(&u.step_factor.to_le_bytes());
         b.extend_from_slice(&(u.traces.len() as u32).to_le_bytes());
         for (f, a, v) in &u.traces {
             b.extend_from_slice(&f.to_le_bytes());
@@ -416,6 +419,7 @@ pub fn decode_snapshot(bytes: &[u8]) -> Result<(PolicyFile, RunState), PolicyErr
             prev_phi.push(r.f64()?);
         }
         let prev_norm = r.f64()?;
+        let step_factor = r.f64()?;
         let m = r.count(16)?;
         let mut traces = Vec::with_capacity(m);
         for _ in 0..m {
@@ -426,6 +430,7 @@ pub fn decode_snapshot(bytes: &[u8]) -> Result<(PolicyFile, RunState), PolicyErr
             prev_idx,
             prev_phi,
             prev_norm,
+            step_factor,
             traces,
         });
     }

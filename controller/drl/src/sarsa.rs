@@ -18,6 +18,12 @@
 //! it by `alpha delta sum_j phi_j raw_j`, about 1.8 to 2 times the normalised step on the
 //! kicking grid (the raw activations of a state sum to about 1.8-2 there).
 //!
+//! With [`SarsaParams::step_ramp`] the step is also scaled by a factor `c` that starts each
+//! episode at `1 / n_actions` and after every period becomes `(c + 1) / 2` (1/16, 0.53,
+//! 0.77, ... on the vx agent; above 0.999 from the 11th period), on periods without an
+//! update too ([`Learner::hold`]): the authors' code does so (reference data,
+//! `updates-with-ramp.csv`).
+//!
 //! `Q(s, a)` and `Q(s', a')` both use the weights before the update. The step is a pure
 //! function of the weights, traces and inputs; a non-finite `delta` leaves the weights
 //! untouched (the controller rejects non-finite inputs before they get here).
@@ -48,6 +54,9 @@ pub struct SarsaParams {
     /// (the authors' effective step size); default false: the normalised gradient. Equal
     /// to the default for unnormalised and tabular features (`norm` = 1).
     pub raw_trace_activations: bool,
+    /// Scale each episode's k-th update by the factor that starts at `1 / n_actions` and
+    /// halves its distance to 1 every period (the authors' code); default false: 1.
+    pub step_ramp: bool,
 }
 
 impl Default for SarsaParams {
@@ -60,6 +69,7 @@ impl Default for SarsaParams {
             trace_min: 1e-3,
             initial_q: 0.0,
             raw_trace_activations: false,
+            step_ramp: false,
         }
     }
 }
@@ -93,6 +103,8 @@ pub struct Learner {
     n_actions: usize,
     weights: Vec<f64>,
     traces: Traces,
+    /// The step factor of [`SarsaParams::step_ramp`] (1 when off): run state, like the traces.
+    factor: f64,
 }
 
 impl Learner {
@@ -104,6 +116,7 @@ impl Learner {
             n_actions,
             weights: vec![params.initial_q; n_features * n_actions],
             traces: Traces::new(n_features),
+            factor: first_factor(&params, n_actions),
         }
     }
 
@@ -146,9 +159,40 @@ impl Learner {
         self.traces = t;
     }
 
-    /// Drops every trace (episode end).
+    /// Drops every trace (an interrupted episode: no update bridges the gap).
     pub fn clear_traces(&mut self) {
         self.traces.clear();
+    }
+
+    /// A new episode: no traces, and the step factor back at its first value.
+    pub fn begin_episode(&mut self) {
+        self.traces.clear();
+        self.factor = first_factor(&self.params, self.n_actions);
+    }
+
+    /// The step factor the next update uses.
+    pub fn step_factor(&self) -> f64 {
+        self.factor
+    }
+
+    /// Sets the step factor (snapshot restore); `false` (nothing changed) unless in (0, 1].
+    pub fn set_step_factor(&mut self, f: f64) -> bool {
+        let ok = f > 0.0 && f <= 1.0;
+        if ok {
+            self.factor = f;
+        }
+        ok
+    }
+
+    /// A period without an update (the authors' roll-out): only the step factor moves on.
+    pub fn hold(&mut self) {
+        self.advance_factor();
+    }
+
+    fn advance_factor(&mut self) {
+        if self.params.step_ramp {
+            self.factor = (self.factor + 1.0) / 2.0;
+        }
     }
 
     /// Row `j` of the weights: the `n_actions` weights of feature `j`.
@@ -214,19 +258,29 @@ impl Learner {
             }
         }
         let step = if delta.is_finite() {
-            p.alpha * delta
+            self.factor * p.alpha * delta
         } else {
             0.0
         };
         let decay = p.gamma * p.lambda;
         self.traces
             .apply_and_decay(&mut self.weights, self.n_actions, step, decay, p.trace_min);
+        self.advance_factor();
         delta
     }
 
     /// Bytes held by the weights and by the traces.
     pub fn memory_bytes(&self) -> (usize, usize) {
         (self.weights.capacity() * 8, self.traces.memory_bytes())
+    }
+}
+
+/// The step factor at an episode's start: `1 / n_actions` under the ramp, else 1.
+fn first_factor(p: &SarsaParams, n_actions: usize) -> f64 {
+    if p.step_ramp {
+        1.0 / n_actions.max(1) as f64
+    } else {
+        1.0
     }
 }
 
@@ -277,6 +331,7 @@ mod tests {
             trace_min: 1e-9,
             initial_q: 0.0,
             raw_trace_activations: false,
+            step_ramp: false,
         }
     }
 

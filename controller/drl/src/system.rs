@@ -205,6 +205,24 @@ impl System {
         }
     }
 
+    /// Each agent's first action (index 0, no draw) for `obs`, into `out`: the authors'
+    /// opening of an episode ([`crate::FirstAction::Fixed`]). Under CRL, joint index 0.
+    pub fn select_first(&mut self, obs: &[f64], out: &mut [f64]) {
+        self.features(obs);
+        for u in &mut self.units {
+            u.action = 0;
+            u.q_next = u.learner.q(&u.active, 0);
+        }
+        for (o, s) in out.iter_mut().zip(&self.sets) {
+            *o = s.value(0);
+        }
+    }
+
+    /// A step without an update: every learner's step factor moves on.
+    pub fn hold(&mut self) {
+        self.units.iter_mut().for_each(|u| u.learner.hold());
+    }
+
     /// SARSA(lambda) update of every learner's pending `(s, a)`: with `Q(s', a')` of the
     /// last [`select`](Self::select), or terminal when `terminal`.
     pub fn learn(&mut self, rewards: &[f64], terminal: bool) {
@@ -237,6 +255,11 @@ impl System {
     pub fn clear_traces(&mut self) {
         self.units.iter_mut().for_each(|u| u.learner.clear_traces());
     }
+
+    /// A new episode for every learner (traces and step factor).
+    pub fn begin_episode(&mut self) {
+        self.units.iter_mut().for_each(|u| u.learner.begin_episode());
+    }
 }
 
 impl Unit {
@@ -263,6 +286,7 @@ impl Unit {
             prev_idx: self.prev.idx.clone(),
             prev_phi: self.prev.phi.clone(),
             prev_norm: self.prev.norm,
+            step_factor: self.learner.step_factor(),
             traces: self
                 .learner
                 .traces()
@@ -285,6 +309,9 @@ impl Unit {
             return Err("pending state does not fit the learner".into());
         }
         let t = Traces::from_triples(nf, na, &s.traces).ok_or("traces do not fit the learner")?;
+        if !self.learner.set_step_factor(s.step_factor) {
+            return Err(format!("step factor {} is not in (0, 1]", s.step_factor));
+        }
         self.learner.set_traces(t);
         self.prev_action = s.prev_action as usize;
         self.prev.set(&s.prev_idx, &s.prev_phi, s.prev_norm);

@@ -10,7 +10,7 @@ use fmi2::{
 
 use crate::params::{
     choice, codes, parse_scheme, Params, Task, DRAWS as DRAW_CODES, EXPLORATION as RULE_CODES,
-    NEASH_EXPLOIT as EXPLOIT_CODES, NEASH_SPREAD as SPREAD_CODES,
+    FIRST_ACTION as FIRST_CODES, NEASH_EXPLOIT as EXPLOIT_CODES, NEASH_SPREAD as SPREAD_CODES,
 };
 use crate::telemetry::{StepInfo, Tally, Telemetry};
 use crate::vr::*;
@@ -110,6 +110,8 @@ fn read_params(v: &Values) -> Result<Params, String> {
         neash_exploit: choice(&EXPLOIT_CODES, "neash_exploit", v.integer(NEASH_EXPLOIT))?,
         neash_spread: choice(&SPREAD_CODES, "neash_spread", v.integer(NEASH_SPREAD))?,
         raw_trace_activations: v.boolean(RAW_TRACE_ACTIVATIONS),
+        step_ramp: v.boolean(STEP_RAMP),
+        first_action: choice(&FIRST_CODES, "first_action", v.integer(FIRST_ACTION))?,
         gains: [0, 1, 2].map(|i| [0, 1, 2].map(|j| v.real(GAINS[3 * i + j]))),
         offsets: OFFSETS.map(|h| v.real(h)),
         config: v.string(CONFIG).to_owned(),
@@ -222,6 +224,9 @@ impl Model for ControllerModel {
             Variable::boolean("truncated", TRUNCATED.0)
                 .input()
                 .description("read with done: the episode was truncated (the last update bootstraps on discount Q(s', a')); false: a terminal state (no bootstrap)"),
+            Variable::boolean("rolling", ROLLING.0)
+                .input()
+                .description("the plant's kicked ball is rolling (the authors' roll-out): an action is chosen, nothing is learned"),
             real_out("vx", VX, "mm/s", "forward speed command (mountain car: fx)"),
             real_out("vy", VY, "mm/s", "sideways speed command (mountain car: fy)"),
             real_out("vtheta", VTHETA, "deg/s", "turn rate command"),
@@ -293,6 +298,11 @@ impl Model for ControllerModel {
                 .parameter()
                 .start(false)
                 .description("traces accumulate the raw RBF activations while Q is the normalised sum (the authors' step size)"),
+            Variable::boolean("step_ramp", STEP_RAMP.0)
+                .parameter()
+                .start(false)
+                .description("scale the k-th update of an episode by a factor from 1/n_actions halving its distance to 1 each step (the authors' code)"),
+            choice_param("first_action", FIRST_ACTION, &FIRST_CODES, "an episode's first action: select (as any other), or fixed (each agent's first, the authors' code)"),
             choice_param("draws", DRAWS, &DRAW_CODES, "random draws shared by the agents: synchronized all, independent none, authors the transfer draws only"),
             choice_param("exploration", EXPLORATION, &RULE_CODES, "exploration rule"),
             choice_param("neash_exploit", NEASH_EXPLOIT, &EXPLOIT_CODES, "NeASh without transfer: nearby greedy, or the exploration rule (Algorithm 2 line 2.28)"),
@@ -367,7 +377,11 @@ impl Model for ControllerModel {
         // Epsilon and beta of this step: a done step moves them on to the next episode's.
         let (epsilon, beta) = (self.controller.epsilon(), self.controller.beta());
         let episode = self.controller.episode();
-        let a = self.controller.step(&obs, &rewards[..n], end);
+        let a = if v.boolean(ROLLING) && !done {
+            self.controller.step_without_update(&obs, &rewards[..n])
+        } else {
+            self.controller.step(&obs, &rewards[..n], end)
+        };
         let mut action = [0.0; 3];
         action[..a.len()].copy_from_slice(a);
         if let Some(t) = self.telemetry.as_mut() {

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use drl::presets::{self, FeatureKind, Simulator, SourceQuality};
 use drl::schedule::Decay;
 use drl::source::{Gains, LinearSource};
-use drl::{ControllerConfig, DrawSharing, ExplorationRule, NeashExploit, NeashSpread, Scheme};
+use drl::{
+    ControllerConfig, DrawSharing, ExplorationRule, FirstAction, NeashExploit, NeashSpread, Scheme,
+};
 
 /// Codes of the Integer parameter `draws` (index = code).
 pub const DRAWS: [(&str, DrawSharing); 3] = [
@@ -30,8 +32,15 @@ pub const NEASH_SPREAD: [(&str, NeashSpread); 2] = [
     ("rho", NeashSpread::Rho),
 ];
 
+/// Codes of the Integer parameter `first_action`.
+pub const FIRST_ACTION: [(&str, FirstAction); 2] = [
+    ("select", FirstAction::Select),
+    ("fixed", FirstAction::Fixed),
+];
+
 /// The names of the codes of an Integer choice parameter (`draws`, `exploration`,
-/// `neash_exploit`, `neash_spread`), code 0 first; `None` for any other parameter.
+/// `neash_exploit`, `neash_spread`, `first_action`), code 0 first; `None` for any other
+/// parameter.
 pub fn choice_names(param: &str) -> Option<Vec<&'static str>> {
     fn names<T>(t: &[(&'static str, T)]) -> Vec<&'static str> {
         t.iter().map(|c| c.0).collect()
@@ -41,6 +50,7 @@ pub fn choice_names(param: &str) -> Option<Vec<&'static str>> {
         "exploration" => Some(names(&EXPLORATION)),
         "neash_exploit" => Some(names(&NEASH_EXPLOIT)),
         "neash_spread" => Some(names(&NEASH_SPREAD)),
+        "first_action" => Some(names(&FIRST_ACTION)),
         _ => None,
     }
 }
@@ -152,6 +162,10 @@ pub struct Params {
     pub neash_spread: NeashSpread,
     /// Traces accumulate the raw RBF activations (the authors' step size).
     pub raw_trace_activations: bool,
+    /// The authors' per-episode step factor.
+    pub step_ramp: bool,
+    /// An episode's first action: selected, or each agent's first (the authors').
+    pub first_action: FirstAction,
     /// Eq. 5 gains, row-major over [rho, gamma, phi], for `source = "linear"`.
     pub gains: [[f64; 3]; 3],
     /// Eq. 5 offsets for `source = "linear"`.
@@ -212,12 +226,14 @@ impl Params {
         ex.random_ties = self.random_ties;
         ex.neash_exploit = self.neash_exploit;
         ex.neash_spread = self.neash_spread;
-        let raw = self.raw_trace_activations;
-        for agent in &mut config.agents {
-            agent.sarsa.raw_trace_activations = raw;
-        }
+        ex.first_action = self.first_action;
+        let learner = |s: &mut drl::sarsa::SarsaParams| {
+            s.raw_trace_activations = self.raw_trace_activations;
+            s.step_ramp = self.step_ramp;
+        };
+        config.agents.iter_mut().for_each(|a| learner(&mut a.sarsa));
         if let Some(crl) = &mut config.crl {
-            crl.sarsa.raw_trace_activations = raw;
+            learner(&mut crl.sarsa);
         }
         if self.task == Task::MountainCar3d {
             // Fig. 1's learner (alpha 0.2, lambda 0.95, epsilon 0.06 x 0.99 per episode) as

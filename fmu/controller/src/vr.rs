@@ -79,6 +79,8 @@ pub const EXPLORATION: IntegerRef = IntegerRef(7);
 pub const NEASH_EXPLOIT: IntegerRef = IntegerRef(8);
 /// Parameter: what NeASh's rho means (codes in `params::NEASH_SPREAD`).
 pub const NEASH_SPREAD: IntegerRef = IntegerRef(9);
+/// Parameter: an episode's first action (codes in `params::FIRST_ACTION`).
+pub const FIRST_ACTION: IntegerRef = IntegerRef(10);
 
 /// Input: the plant's episode ended at this step.
 pub const DONE: BooleanRef = BooleanRef(0);
@@ -94,6 +96,10 @@ pub const TELEMETRY: BooleanRef = BooleanRef(4);
 pub const TRUNCATED: BooleanRef = BooleanRef(5);
 /// Parameter: traces accumulate the raw RBF activations.
 pub const RAW_TRACE_ACTIVATIONS: BooleanRef = BooleanRef(6);
+/// Parameter: the authors' per-episode step factor.
+pub const STEP_RAMP: BooleanRef = BooleanRef(7);
+/// Input: the plant's ball is rolling after a push: no update at this step.
+pub const ROLLING: BooleanRef = BooleanRef(8);
 
 /// Parameter: task preset (Enumeration of [`TASKS`]).
 pub const TASK: IntegerRef = IntegerRef(20);
