@@ -1,6 +1,7 @@
 //! Integration tests: one binary, one module per concern.
 //!
 //! - `authors_learner`: the learner's updates and Q equal the authors' code on their data.
+//! - `authors_plant`: the `authors-2d` plant reproduces every row of the authors' simulator.
 //! - `import`: our importer loads both packed FMUs and steps them like the native models.
 //! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit, and a
 //!   restore keeps the instance's one telemetry session.
@@ -11,6 +12,7 @@
 //!   a resume with another plan is refused.
 
 mod authors_learner;
+mod authors_plant;
 mod import;
 mod reference;
 mod resume;

@@ -139,7 +139,7 @@ pub fn initialize(
 #[derive(Debug, Clone)]
 struct Wiring {
     plant_obs: [u32; 7],
-    /// `done`, then `truncated` when the plant has one.
+    /// `done`, then `truncated` when the plant has one, then `rolling` when it has one.
     plant_ends: Vec<u32>,
     ctrl_obs: [u32; 7],
     /// `done`, then `truncated` when the plant has one (the same length as `plant_ends`).
@@ -180,6 +180,14 @@ impl Wiring {
                 c.vr("truncated", VarType::Boolean)
                     .context("the plant reports truncations, the controller cannot take them")?,
             );
+            // The roll of a kicked ball, period by period: the controller chooses and holds
+            // its update (the authors' roll-out).
+            if p.get("rolling").is_some() {
+                plant_ends.push(p.vr("rolling", VarType::Boolean)?);
+                ctrl_ends.push(c.vr("rolling", VarType::Boolean).context(
+                    "the plant reports its ball's roll, the controller cannot take it",
+                )?);
+            }
         }
         Ok(Wiring {
             plant_obs: arr7(reals(p, &SIGNALS)?),
@@ -290,7 +298,7 @@ impl<C: Slave, P: Slave> Loop<C, P> {
         let w = &self.wiring;
         let t = self.steps as f64 * self.step_size;
         self.plant.get_real(&w.plant_obs, &mut sig.signals)?;
-        let mut ends = [false; 2];
+        let mut ends = [false; 3];
         let ends = &mut ends[..w.plant_ends.len()];
         self.plant.get_boolean(&w.plant_ends, ends)?;
         sig.done = ends[0];

@@ -101,6 +101,18 @@ pub mod vr {
     pub const ROLL_OUT: IntegerRef = IntegerRef(26);
     /// Parameter: the reward.
     pub const REWARD: IntegerRef = IntegerRef(27);
+    /// Parameter: the heading of the push's alignment term.
+    pub const PUSH_HEADING: IntegerRef = IntegerRef(28);
+    /// Parameter: how the perception noise is drawn.
+    pub const PERCEPTION: IntegerRef = IntegerRef(29);
+    /// Parameter: how the rolling ball slows.
+    pub const ROLL_SPEED: IntegerRef = IntegerRef(30);
+    /// Parameter: where the goal test reads the rolling ball.
+    pub const GOAL_TEST: IntegerRef = IntegerRef(31);
+    /// Parameter: walk substeps per control period (0: the model's).
+    pub const SUBSTEPS: IntegerRef = IntegerRef(4);
+    /// Output: the step was a period of the kicked ball's roll (nothing to learn).
+    pub const ROLLING: BooleanRef = BooleanRef(6);
 }
 use vr::*;
 
@@ -189,13 +201,18 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
         model: reading(v, MODEL),
         push_reference: reading(v, PUSH_REFERENCE),
         speed_noise: reading(v, SPEED_NOISE),
+        push_heading: reading(v, PUSH_HEADING),
+        perception: reading(v, PERCEPTION),
         ends: reading(v, ENDS),
         end_signal: reading(v, END_SIGNAL),
         roll_out: reading(v, ROLL_OUT),
+        roll_speed: reading(v, ROLL_SPEED),
+        goal_test: reading(v, GOAL_TEST),
         reward: reading(v, REWARD),
         goal_half_width: v.real(GOAL_HALF_WIDTH),
         start_phi_min: v.real(START_PHI_MIN),
         failure_penalty: v.real(FAILURE_PENALTY),
+        substeps: v.integer(SUBSTEPS),
     }
     .apply(&mut config)?;
     let set = |target: &mut f64, h: RealRef| {
@@ -238,6 +255,7 @@ impl PlantModel {
         }
         v.set_boolean(DONE, o.done);
         v.set_boolean(TRUNCATED, o.truncated);
+        v.set_boolean(ROLLING, o.rolling);
         v.set_real(EPISODE_TIME, o.time);
         v.set_integer(EPISODE, self.plant.episode().min(i32::MAX as u64) as i32);
         match self.plant.world() {
@@ -384,6 +402,13 @@ impl Model for PlantModel {
                 .description(
                     "with done: the end is a truncation (time limit, or every end of the \
                      authors' reading), so learners bootstrap; else a true terminal state",
+                ),
+            Variable::boolean("rolling", ROLLING.0)
+                .output()
+                .description(
+                    "the step was a period of the kicked ball's roll that did not end the \
+                     episode (roll_out = per-period): the walk ignored the command; learners \
+                     choose and update nothing",
                 ),
             Variable::boolean("goal", GOAL.0)
                 .output()
@@ -540,9 +565,51 @@ impl Model for PlantModel {
                 "roll_out",
                 ROLL_OUT,
                 "RollOut",
-                &["instant", "real-time"],
-                "kicking: instant or real-time (the authors'); model: the model's",
+                &["instant", "real-time", "per-period"],
+                "kicking: instant, real-time (in the push's step) or per-period (a step a \
+                 period, the authors'); model: the model's",
             ),
+            choice(
+                "roll_speed",
+                ROLL_SPEED,
+                "RollSpeed",
+                &["linear", "energy"],
+                "kicking: the rolling ball loses decel Ts a period (linear) or v^2 falls by \
+                 2 decel Ts v (energy, the authors'); model: the model's",
+            ),
+            choice(
+                "goal_test",
+                GOAL_TEST,
+                "GoalTest",
+                &["crossing", "past-line"],
+                "kicking: the goal test at the interpolated crossing, or at the first period \
+                 past the line (the authors'); model: the model's",
+            ),
+            choice(
+                "push_heading",
+                PUSH_HEADING,
+                "PushHeading",
+                &["contact", "period-start"],
+                "the heading that turns the walk into the field frame for the push: at \
+                 contact, or the period's start (the authors'); model: the model's",
+            ),
+            choice(
+                "perception",
+                PERCEPTION,
+                "PerceptionNoise",
+                &["per-component", "shared"],
+                "perception noise: a factor per component, or one NOISE-scaled factor (the \
+                 authors'); model: the model's",
+            ),
+            Variable::integer("substeps", SUBSTEPS.0)
+                .parameter()
+                .start(0)
+                .min(0.0)
+                .max(1000.0)
+                .description(
+                    "walk substeps per control period (contact tests per period); 0: the \
+                     model's (eq2 4, authors-2d 1)",
+                ),
             choice(
                 "reward",
                 REWARD,

@@ -63,11 +63,14 @@ pub use field::{heading_deg, unit_deg, wrap_deg, BallPath, FieldParams};
 pub use fmu::PlantModel;
 pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics};
 pub use observe::{pose_for, Observation};
-pub use params::{PushReference, RealismParams, SoccerParams, SpeedNoise, WalkParams};
-pub use plant::{Plant, SnapshotError, StepOutput, WorldView};
+pub use params::{
+    PerceptionNoise, PushHeading, PushReference, RealismParams, SoccerParams, SpeedNoise,
+    WalkParams,
+};
+pub use plant::{Plant, SnapshotError, StartError, StepOutput, WorldView};
 pub use readings::Readings;
 pub use tasks::{
-    DribbleReward, DribblingModel, DribblingParams, EndSignal, KickEnds, KickModel, KickReward,
-    KickingParams, MountainCarParams, RollOut,
+    DribbleReward, DribblingModel, DribblingParams, EndSignal, GoalTest, KickEnds, KickModel,
+    KickReward, KickingParams, MountainCarParams, RollOut, RollSpeed,
 };
 pub use walk::Walk;

@@ -5,7 +5,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 
 use crate::field::{heading_deg, unit_deg, wrap_deg};
-use crate::params::{RealismParams, SoccerParams};
+use crate::params::{PerceptionNoise, RealismParams, SoccerParams};
 
 /// The geometric state of a soccer task (Fig. 3 of the paper).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,8 +48,8 @@ impl Observation {
     }
 
     /// What the robot perceives: with B-Human's perception on, the ball is seen with a
-    /// Gaussian distance and bearing error; then each variable is multiplied by the authors'
-    /// `1 + U(-1, 1) perception_noise`.
+    /// Gaussian distance and bearing error; then the variables are multiplied by the
+    /// perception noise factor of [`SoccerParams::perception`].
     pub fn perceived<R: Rng>(
         pose: &Isometry2<f64>,
         ball: &Point2<f64>,
@@ -70,8 +70,16 @@ impl Observation {
         }
         let o = Self::exact(pose, &seen, target);
         let mut f = [0.0; 4];
-        for x in &mut f {
-            *x = 1.0 + p.perception_noise * rng.gen_range(-1.0..=1.0);
+        match p.perception {
+            PerceptionNoise::PerComponent => {
+                for x in &mut f {
+                    *x = 1.0 + p.perception_noise * rng.gen_range(-1.0..=1.0);
+                }
+            }
+            PerceptionNoise::Shared => {
+                let u: f64 = rng.gen_range(-1.0..=1.0);
+                f = [1.0 + u * p.perception_noise * p.noise; 4];
+            }
         }
         Self {
             rho: o.rho * f[0],

@@ -176,6 +176,37 @@ pub struct SoccerParams {
     /// absolute clip; the authors' code: a clip scaled by NOISE, fed back (notes, "Speed
     /// noise").
     pub speed_noise: SpeedNoise,
+    /// Which heading turns the walking velocity into the field frame for the push's
+    /// alignment term. `eq2`: the heading at contact; the authors': before the period.
+    pub push_heading: PushHeading,
+    /// How the perception noise is drawn. `eq2`: a factor per component; the authors': one
+    /// factor for the whole observation, its half-width scaled by NOISE.
+    pub perception: PerceptionNoise,
+}
+
+/// Which heading the push's alignment term rotates the robot's walking velocity by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PushHeading {
+    /// The heading at the substep of contact (after the period's turn, with one substep).
+    #[default]
+    Contact,
+    /// The heading at the start of the period: the authors' code rotates the period's
+    /// velocity by the heading before the Euler step (reference data: the push speeds of
+    /// `hq-grid-episodes.csv`).
+    PeriodStart,
+}
+
+/// How the perception noise factor is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PerceptionNoise {
+    /// Each of rho, gamma, phi, psi times its own `1 + U(-1, 1) perception_noise`.
+    #[default]
+    PerComponent,
+    /// The authors' code: one draw for the whole observation, `1 + U(-1, 1)
+    /// perception_noise NOISE` (+-0.0025 % at NOISE = 0.01; exactly 1 at NOISE = 0).
+    Shared,
 }
 
 /// What the push speed law's cos(delta) compares the robot's world velocity with.
@@ -222,6 +253,8 @@ impl Default for SoccerParams {
             max_time: 200.0,
             push_reference: PushReference::Bearing,
             speed_noise: SpeedNoise::Absolute,
+            push_heading: PushHeading::Contact,
+            perception: PerceptionNoise::PerComponent,
         }
     }
 }

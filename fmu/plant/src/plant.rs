@@ -32,6 +32,38 @@ pub struct StepOutput {
     pub end: EndCause,
     /// The last action had a wrong length or non-finite entries; those entries were taken as 0.
     pub action_fault: bool,
+    /// The step was a period of the kicked ball's roll that did not end the episode
+    /// ([`crate::RollOut::PerPeriod`]): the walk ignored the action, and learners update
+    /// nothing (they still choose, as the authors' code does).
+    pub rolling: bool,
+}
+
+impl StepOutput {
+    /// The output at an episode's start: its first observation, nothing else.
+    fn start(obs: [f64; 4]) -> Self {
+        Self {
+            obs,
+            rewards: [0.0; 3],
+            done: false,
+            truncated: false,
+            time: 0.0,
+            end: EndCause::Running,
+            action_fault: false,
+            rolling: false,
+        }
+    }
+}
+
+/// A start that [`Plant::restart_kicking_at`] refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StartError {
+    /// The plant runs another task.
+    #[error("a start pose applies to the kicking task only")]
+    NotKicking,
+    /// The episode has already taken steps.
+    #[error("a start pose is set at an episode's first step only")]
+    Running,
 }
 
 /// A snapshot that [`Plant::restore`] refused.
@@ -120,7 +152,7 @@ impl RngState {
     }
 }
 
-const SNAPSHOT_VERSION: u32 = 2;
+const SNAPSHOT_VERSION: u32 = 3;
 
 #[derive(Serialize, Deserialize)]
 struct Snapshot {
@@ -151,15 +183,7 @@ impl Plant {
     pub fn new(config: PlantConfig, seed: u64) -> Result<Self, ConfigError> {
         config.validate()?;
         let rng = ChaCha8Rng::seed_from_u64(seed);
-        let blank = StepOutput {
-            obs: [0.0; 4],
-            rewards: [0.0; 3],
-            done: false,
-            truncated: false,
-            time: 0.0,
-            end: EndCause::Running,
-            action_fault: false,
-        };
+        let blank = StepOutput::start([0.0; 4]);
         let state = TaskState::MountainCar(MountainCar::reset(&MountainCarParams::default()));
         let mut plant = Self {
             config,
@@ -260,6 +284,7 @@ impl Plant {
             time,
             end,
             action_fault: fault,
+            rolling: s.rolling,
         };
         if s.end.is_some() {
             self.last = Some(self.metrics(end, time));
@@ -332,15 +357,28 @@ impl Plant {
             }
         };
         self.acc = Accumulator::default();
-        self.output = StepOutput {
-            obs,
-            rewards: [0.0; 3],
-            done: false,
-            truncated: false,
-            time: 0.0,
-            end: EndCause::Running,
-            action_fault: false,
+        self.output = StepOutput::start(obs);
+    }
+
+    /// Restarts the running kicking episode with the robot at `pose` (field frame, mm and
+    /// rad) and the ball at its start, and outputs its initial observation: a run from
+    /// given starts (`naodrl rollout`). Only at an episode's first step; the episode's
+    /// random draws so far are kept.
+    pub fn restart_kicking_at(
+        &mut self,
+        pose: nalgebra::Isometry2<f64>,
+    ) -> Result<&StepOutput, StartError> {
+        let c = &self.config;
+        let TaskConfig::Kicking(p) = &c.task else {
+            return Err(StartError::NotKicking);
         };
+        if self.acc.steps != 0 || self.output.done {
+            return Err(StartError::Running);
+        }
+        let t = Kicking::at(pose, p, &c.field);
+        self.output.obs = t.world.perceive(Models::of(c, &p.soccer), &mut self.rng).to_array();
+        self.state = TaskState::Kicking(t);
+        Ok(&self.output)
     }
 
     /// Robot and ball (or the two cars), true values.

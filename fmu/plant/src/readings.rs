@@ -17,12 +17,20 @@ pub struct Readings<'a> {
     pub push_reference: &'a str,
     /// `speed_noise`: "absolute" or "scaled" ([`crate::SpeedNoise`]).
     pub speed_noise: &'a str,
+    /// `push_heading`: "contact" or "period-start" ([`crate::PushHeading`]).
+    pub push_heading: &'a str,
+    /// `perception`: "per-component" or "shared" ([`crate::PerceptionNoise`]).
+    pub perception: &'a str,
     /// `ends` (kicking): "eq2" or "authors" ([`crate::KickEnds`]).
     pub ends: &'a str,
     /// `end_signal`: "semantic" or "bootstrap" ([`crate::EndSignal`]).
     pub end_signal: &'a str,
-    /// `roll_out` (kicking): "instant" or "real-time" ([`crate::RollOut`]).
+    /// `roll_out` (kicking): "instant", "real-time" or "per-period" ([`crate::RollOut`]).
     pub roll_out: &'a str,
+    /// `roll_speed` (kicking): "linear" or "energy" ([`crate::RollSpeed`]).
+    pub roll_speed: &'a str,
+    /// `goal_test` (kicking): "crossing" or "past-line" ([`crate::GoalTest`]).
+    pub goal_test: &'a str,
     /// `reward`: kicking "eq2" or "authors" ([`crate::KickReward`]); dribbling "eq6" or
     /// "graded" ([`crate::DribbleReward`]).
     pub reward: &'a str,
@@ -32,6 +40,8 @@ pub struct Readings<'a> {
     pub start_phi_min: f64,
     /// `failure_penalty` in reward units (negative: the model's).
     pub failure_penalty: f64,
+    /// `substeps`: walk substeps per control period (0: the model's, or the configuration's).
+    pub substeps: i32,
 }
 
 impl Default for Readings<'_> {
@@ -41,13 +51,18 @@ impl Default for Readings<'_> {
             model: "",
             push_reference: "",
             speed_noise: "",
+            push_heading: "",
+            perception: "",
             ends: "",
             end_signal: "",
             roll_out: "",
+            roll_speed: "",
+            goal_test: "",
             reward: "",
             goal_half_width: -1.0,
             start_phi_min: -1.0,
             failure_penalty: -1.0,
+            substeps: 0,
         }
     }
 }
@@ -77,6 +92,28 @@ fn set_real(target: &mut f64, value: f64) {
 impl Readings<'_> {
     /// Applies the model, then the switches, to `config`'s task.
     pub fn apply(&self, config: &mut PlantConfig) -> Result<(), String> {
+        self.apply_task(config)?;
+        match self.substeps {
+            0 => {}
+            n if n > 0 => config.walk.substeps = n as u32,
+            n => return Err(format!("parameter substeps = {n} is negative")),
+        }
+        config.validate().map_err(|e| format!("configuration: {e}"))
+    }
+
+    /// The soccer switches shared by kicking and dribbling.
+    fn apply_soccer(&self, s: &mut crate::SoccerParams) -> Result<(), String> {
+        set(
+            &mut s.push_reference,
+            choice("push_reference", self.push_reference)?,
+        );
+        set(&mut s.speed_noise, choice("speed_noise", self.speed_noise)?);
+        set(&mut s.push_heading, choice("push_heading", self.push_heading)?);
+        set(&mut s.perception, choice("perception", self.perception)?);
+        Ok(())
+    }
+
+    fn apply_task(&self, config: &mut PlantConfig) -> Result<(), String> {
         let unknown = |task: &str, names: &str| {
             format!(
                 "parameter model: \"{}\" is not a {task} model ({names})",
@@ -93,17 +130,12 @@ impl Readings<'_> {
                     config.field = preset.field;
                     config.walk.substeps = preset.walk.substeps;
                 }
-                set(
-                    &mut k.soccer.push_reference,
-                    choice("push_reference", self.push_reference)?,
-                );
-                set(
-                    &mut k.soccer.speed_noise,
-                    choice("speed_noise", self.speed_noise)?,
-                );
+                self.apply_soccer(&mut k.soccer)?;
                 set(&mut k.ends, choice("ends", self.ends)?);
                 set(&mut k.end_signal, choice("end_signal", self.end_signal)?);
                 set(&mut k.roll_out, choice("roll_out", self.roll_out)?);
+                set(&mut k.roll_speed, choice("roll_speed", self.roll_speed)?);
+                set(&mut k.goal_test, choice("goal_test", self.goal_test)?);
                 set(&mut k.reward, choice("reward", self.reward)?);
                 set_real(&mut config.field.goal_half_width, self.goal_half_width);
                 set_real(&mut k.start_phi_min, self.start_phi_min);
@@ -115,18 +147,17 @@ impl Readings<'_> {
                         .ok_or_else(|| unknown("dribbling", "eq6, authors-2d"))?
                         .params();
                 }
-                set(
-                    &mut d.soccer.push_reference,
-                    choice("push_reference", self.push_reference)?,
-                );
-                set(
-                    &mut d.soccer.speed_noise,
-                    choice("speed_noise", self.speed_noise)?,
-                );
+                self.apply_soccer(&mut d.soccer)?;
                 set(&mut d.end_signal, choice("end_signal", self.end_signal)?);
                 set(&mut d.reward, choice("reward", self.reward)?);
                 set_real(&mut d.failure_penalty, self.failure_penalty);
-                for (name, given) in [("ends", self.ends), ("roll_out", self.roll_out)] {
+                let kicking_only = [
+                    ("ends", self.ends),
+                    ("roll_out", self.roll_out),
+                    ("roll_speed", self.roll_speed),
+                    ("goal_test", self.goal_test),
+                ];
+                for (name, given) in kicking_only {
                     if !given.is_empty() {
                         return Err(format!("parameter {name} applies to kicking only"));
                     }
@@ -137,7 +168,7 @@ impl Readings<'_> {
             }
             TaskConfig::MountainCar3d(_) => {}
         }
-        config.validate().map_err(|e| format!("configuration: {e}"))
+        Ok(())
     }
 }
 

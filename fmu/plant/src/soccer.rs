@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ball::{push, Ball, Push};
 use crate::observe::Observation;
-use crate::params::{RealismParams, SoccerParams, SpeedNoise, WalkParams};
+use crate::params::{PushHeading, RealismParams, SoccerParams, SpeedNoise, WalkParams};
 use crate::walk::Walk;
 
 /// The models a soccer step runs on.
@@ -116,6 +116,7 @@ impl SoccerWorld {
         let p = m.soccer;
         let v = self.command_period(action, m, rng);
         let dt = m.walk.period / f64::from(m.walk.substeps);
+        let start_heading = self.walk.pose.rotation;
         for _ in 0..m.walk.substeps {
             self.walk.substep(v, dt, m.realism);
             let robot = self.robot();
@@ -124,7 +125,14 @@ impl SoccerWorld {
                 let mut draw =
                     || (0.8 * p.noise * rng.sample::<f64, _>(StandardNormal)).clamp(-clip, clip);
                 let (n0, n1) = (draw(), draw());
-                let pushed = push(&robot, &self.walk.world_velocity(), &self.ball, p, n0, n1);
+                let walking = match p.push_heading {
+                    PushHeading::Contact => self.walk.world_velocity(),
+                    PushHeading::PeriodStart => {
+                        let [vx, vy, _] = self.walk.velocity;
+                        start_heading * nalgebra::Vector2::new(vx, vy)
+                    }
+                };
+                let pushed = push(&robot, &walking, &self.ball, p, n0, n1);
                 self.ball.vel = pushed.velocity();
                 self.ball.direction = crate::field::unit_deg(pushed.heading);
                 if contact == Contact::Kick {

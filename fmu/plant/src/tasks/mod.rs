@@ -5,7 +5,9 @@ mod kicking;
 mod mountain_car;
 
 pub use dribbling::{DribbleReward, DribblingModel, DribblingParams};
-pub use kicking::{EndSignal, KickEnds, KickModel, KickReward, KickingParams, RollOut};
+pub use kicking::{
+    EndSignal, GoalTest, KickEnds, KickModel, KickReward, KickingParams, RollOut, RollSpeed,
+};
 pub use mountain_car::MountainCarParams;
 
 pub(crate) use dribbling::Dribbling;
@@ -26,6 +28,9 @@ pub(crate) struct TaskStep {
     pub forward_speed: f64,
     /// The step ended in the fault state (dribbling's %T_FS).
     pub fault: bool,
+    /// The step was a period of the kicked ball's roll ([`RollOut::PerPeriod`]) that did
+    /// not end the episode: nothing is learned from it.
+    pub rolling: bool,
 }
 
 impl TaskStep {
@@ -37,6 +42,7 @@ impl TaskStep {
             truncated: false,
             forward_speed: 0.0,
             fault: false,
+            rolling: false,
         }
     }
 }

@@ -4,144 +4,18 @@ use nalgebra::Point2;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+mod model;
+mod roll;
+
+pub use model::{EndSignal, GoalTest, KickEnds, KickModel, KickReward, RollOut, RollSpeed};
+
 use super::TaskStep;
 use crate::config::{check_range, ConfigError};
 use crate::field::{heading_deg, wrap_deg, FieldParams};
 use crate::metrics::EndCause;
 use crate::observe::{pose_for, Observation};
-use crate::params::{PushReference, SoccerParams, SpeedNoise};
+use crate::params::SoccerParams;
 use crate::soccer::{uniform, Contact, Models, SoccerWorld};
-
-/// Which reward the kicking task gives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum KickReward {
-    /// The paper's Eq. 2.
-    #[default]
-    Eq2,
-    /// The authors' code: per step -(rho/800 + |gamma|/70 + |phi|/90) on observations clipped
-    /// to [0, 800] mm, +-70 deg and +-90 deg (so at most 3); a goal gives
-    /// `goal_bonus exp(-|y|/goal_bonus_scale)`, y where the ball crosses the line; a ball
-    /// that stops short earns the step reward plus a bonus only within `miss_zone` of the goal
-    /// line and inside the cone from the kick point to the posts (notes, "Reward").
-    #[serde(alias = "shaping")]
-    Authors,
-}
-
-/// Which tests end a kicking episode (besides a goal, the pushed ball and the timeout).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum KickEnds {
-    /// |gamma| > `end_gamma`, |phi| > `end_phi`, the robot off the field on any side, and a
-    /// ball leaving the field ends at once (wide).
-    #[default]
-    Eq2,
-    /// The authors' code: their angle tests run on clipped values and never fire; the robot
-    /// is out past either goal line or past one touch line (+y) only; a ball that leaves the
-    /// field wide rolls on until it stops (notes, "Ends").
-    Authors,
-}
-
-/// Which episode ends bootstrap the learners' last update (the plant's `truncated` output).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EndSignal {
-    /// The timeout is a truncation; every other end is a true terminal state.
-    #[default]
-    Semantic,
-    /// Every end is a truncation: the authors' code never drops the bootstrap, not at a goal,
-    /// not at the field's edge, not at the timeout (notes, "After a push").
-    Bootstrap,
-}
-
-/// What happens between the push and the end of the episode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RollOut {
-    /// The robot stops and the ball's path is solved in closed form within the push's step.
-    #[default]
-    Instant,
-    /// The authors' code: the ball rolls for real, period by period, while the robot is
-    /// commanded to zero and slows at its rate limit; the learners see only the end, in the
-    /// same step (nothing is learned during the roll; the episode clock includes it). Their
-    /// ball is explicit Euler per control period: the position advances with the old speed,
-    /// then the speed drops by Fr Ts (notes, "Ball"), so a straight 1440 mm/s push rolls
-    /// 1530 mm in 10 periods, not v^2 / 2 Fr = 1382 mm, and reaches the goal line from 1.5 m.
-    RealTime,
-}
-
-/// The two readings of the kicking task, as presets of [`KickingParams`] and the field.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum KickModel {
-    /// The paper's Eq. 2 with a push measured against the current bearing: the physically
-    /// sounder reading.
-    #[default]
-    Eq2,
-    /// The authors' 2D simulator as it really behaves (the notes' last section): what the
-    /// paper's Table 3 was measured on.
-    #[serde(rename = "authors-2d")]
-    Authors2d,
-}
-
-impl KickModel {
-    /// Its name in scenario files and the FMU's `model` parameter.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Eq2 => "eq2",
-            Self::Authors2d => "authors-2d",
-        }
-    }
-
-    /// The model of a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Eq2, Self::Authors2d]
-            .into_iter()
-            .find(|m| m.name() == name)
-    }
-
-    /// Its kicking parameters.
-    pub fn params(self) -> KickingParams {
-        match self {
-            Self::Eq2 => KickingParams::default(),
-            Self::Authors2d => KickingParams {
-                soccer: SoccerParams {
-                    push_reference: PushReference::BallDirection,
-                    speed_noise: SpeedNoise::Scaled,
-                    ..SoccerParams::default()
-                },
-                start_phi_min: 20.0,
-                ends: KickEnds::Authors,
-                end_signal: EndSignal::Bootstrap,
-                roll_out: RollOut::RealTime,
-                reward: KickReward::Authors,
-                failure_penalty: 0.0,
-                ..KickingParams::default()
-            },
-        }
-    }
-
-    /// Its walk substeps per control period. The authors' contact is a point test per
-    /// integration step; the HQ source's goal rate on this model falls as the test gets finer
-    /// and settles at the paper's "around 20 %" (seed 1, 1000 episodes: 4 substeps 30 %,
-    /// 8: 23 %, 16: 21 %, 40: 19 %), so the authors' reading resolves contact to 1.5 mm at
-    /// 120 mm/s. `eq2` keeps the walk's 4.
-    pub fn substeps(self) -> u32 {
-        match self {
-            Self::Eq2 => crate::WalkParams::default().substeps,
-            Self::Authors2d => 16,
-        }
-    }
-
-    /// Its goal half-width in mm: the goal mouth (750), or the authors' goal test at
-    /// |y| < 1500, the goal's width used as a half-width (notes, "Goal").
-    pub fn goal_half_width(self) -> f64 {
-        match self {
-            Self::Eq2 => 750.0,
-            Self::Authors2d => 1500.0,
-        }
-    }
-}
 
 /// Parameters of the kicking task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -171,6 +45,10 @@ pub struct KickingParams {
     pub end_signal: EndSignal,
     /// The ball's roll after the push.
     pub roll_out: RollOut,
+    /// How the rolling ball slows per period (the real-time and per-period roll-outs).
+    pub roll_speed: RollSpeed,
+    /// Where the goal test reads the rolling ball (the real-time and per-period roll-outs).
+    pub goal_test: GoalTest,
     /// Eq. 2 or the authors' reward.
     pub reward: KickReward,
     /// K of Eq. 2: the push reward of a perfect kick. 200, as the authors' goal bonus: a
@@ -195,11 +73,20 @@ pub struct KickingParams {
     pub goal_bonus: f64,
     /// Authors' reward: goal bonus length scale in mm. Notes: 500.
     pub goal_bonus_scale: f64,
-    /// Authors' reward: the largest bonus of a ball that stops short. Notes: about 34; ours
-    /// falls linearly to 0 over `miss_zone`.
-    pub miss_bonus: f64,
-    /// Authors' reward: the near-miss zone's depth in front of the goal line, mm. Notes: 500.
-    pub miss_zone: f64,
+    /// Authors' reward: the shoot bonus's zone, mm in front of the goal line. Their code:
+    /// the ball's start distance less two thirds of it, 500.
+    pub shoot_zone: f64,
+    /// Authors' reward: the posts' half-width in mm of the shoot bonus's cone, which runs
+    /// from the ball's start to the posts. Their code: 750, the real goal mouth.
+    pub shoot_posts: f64,
+    /// Authors' reward: the shoot bonus's depth gain, `gain ((1 + |d - zone| / zone)^2 - 1)`
+    /// at a distance d from the line (30 at the line). Their code: 10.
+    pub shoot_gain: f64,
+    /// Authors' reward: the shoot bonus's centre term, `centre exp(-|y| / centre_scale)`.
+    /// Their code: 4.
+    pub shoot_centre: f64,
+    /// Authors' reward: the centre term's length scale in mm. Their code: 250.
+    pub shoot_centre_scale: f64,
     /// Reward units subtracted from the step reward when a true terminal state loses the ball
     /// (robot out, |gamma| or |phi| past its limit). Eq. 2 says nothing of these ends; with
     /// the plain step reward a learner gains by ending an episode early (its return stops
@@ -222,6 +109,8 @@ impl Default for KickingParams {
             ends: KickEnds::Eq2,
             end_signal: EndSignal::Semantic,
             roll_out: RollOut::Instant,
+            roll_speed: RollSpeed::Linear,
+            goal_test: GoalTest::Crossing,
             reward: KickReward::Eq2,
             k: 200.0,
             psi0: 300.0,
@@ -232,8 +121,11 @@ impl Default for KickingParams {
             authors_scale: [800.0, 70.0, 90.0],
             goal_bonus: 200.0,
             goal_bonus_scale: 500.0,
-            miss_bonus: 34.0,
-            miss_zone: 500.0,
+            shoot_zone: 500.0,
+            shoot_posts: 750.0,
+            shoot_gain: 10.0,
+            shoot_centre: 4.0,
+            shoot_centre_scale: 250.0,
             failure_penalty: 100.0,
         }
     }
@@ -271,8 +163,16 @@ impl KickingParams {
         }
         check_range("kicking.goal_bonus", self.goal_bonus, -1e6, 1e6)?;
         check_range("kicking.goal_bonus_scale", self.goal_bonus_scale, 1e-6, 1e6)?;
-        check_range("kicking.miss_bonus", self.miss_bonus, -1e6, 1e6)?;
-        check_range("kicking.miss_zone", self.miss_zone, 1e-6, 1e6)?;
+        check_range("kicking.shoot_zone", self.shoot_zone, 1e-6, 1e6)?;
+        check_range("kicking.shoot_posts", self.shoot_posts, 0.0, 1e6)?;
+        check_range("kicking.shoot_gain", self.shoot_gain, -1e6, 1e6)?;
+        check_range("kicking.shoot_centre", self.shoot_centre, -1e6, 1e6)?;
+        check_range(
+            "kicking.shoot_centre_scale",
+            self.shoot_centre_scale,
+            1e-6,
+            1e6,
+        )?;
         check_range("kicking.failure_penalty", self.failure_penalty, 0.0, 1e6)?;
         // The farthest start must be on the field.
         let ball_x = field.length / 2.0 - self.ball_to_goal;
@@ -300,6 +200,35 @@ impl KickingParams {
         }
     }
 
+    /// The reward of a period that does not score: the step reward of `o`, plus under the
+    /// authors' reward the shoot bonus of the ball at `ball`.
+    pub fn period_reward(&self, o: &Observation, ball: &Point2<f64>, field: &FieldParams) -> f64 {
+        match self.reward {
+            KickReward::Eq2 => self.step_reward(o),
+            KickReward::Authors => self.step_reward(o) + self.shoot_bonus(ball, field),
+        }
+    }
+
+    /// The authors' shoot bonus of a ball at `ball`: inside the zone `0 < d < shoot_zone` in
+    /// front of the goal line (d the distance to it) and strictly inside the cone from the
+    /// ball's start to the posts, `shoot_gain ((1 + |d - zone| / zone)^2 - 1) + shoot_centre
+    /// exp(-|y| / shoot_centre_scale)` (at most 34 at the goal's centre); else 0.
+    pub fn shoot_bonus(&self, ball: &Point2<f64>, field: &FieldParams) -> f64 {
+        let d = field.length / 2.0 - ball.x;
+        let half = self.shoot_posts * (1.0 - d / self.ball_to_goal);
+        if !(d > 0.0 && d < self.shoot_zone && ball.y.abs() < half) {
+            return 0.0;
+        }
+        let depth = 1.0 + (d - self.shoot_zone).abs() / self.shoot_zone;
+        self.shoot_gain * (depth * depth - 1.0)
+            + self.shoot_centre * (-ball.y.abs() / self.shoot_centre_scale).exp()
+    }
+
+    /// The authors' goal bonus for a ball scoring at `y`.
+    fn goal_bonus(&self, y: f64) -> f64 {
+        self.goal_bonus * (-y.abs() / self.goal_bonus_scale).exp()
+    }
+
     /// Whether an episode that ended by `end` bootstraps (the plant's `truncated`).
     pub fn truncates(&self, end: EndCause) -> bool {
         match self.end_signal {
@@ -308,10 +237,9 @@ impl KickingParams {
         }
     }
 
-    /// The reward of the step that ends with the pushed ball at `end` (goal line crossing,
-    /// rest point, or where it left the field under [`KickEnds::Eq2`]). `alpha_error`:
-    /// |heading of the kicked ball - heading kick point->target| in deg; `kick`: where the
-    /// ball was pushed from; `last`: the true observation at the end.
+    /// The reward of the step that ends with the pushed ball at `ball.pos` (goal line
+    /// crossing, rest point, or where it left the field under [`KickEnds::Eq2`]); `last`:
+    /// the true observation at the end.
     fn push_reward(&self, ball: &KickedBall, field: &FieldParams, last: &Observation) -> f64 {
         let goal = ball.end == EndCause::Goal;
         match self.reward {
@@ -323,29 +251,8 @@ impl KickingParams {
                 };
                 self.k * (-psi_error / self.psi0).exp() * (-ball.alpha_error / self.alpha0).exp()
             }
-            KickReward::Authors if goal => {
-                self.goal_bonus * (-ball.pos.y.abs() / self.goal_bonus_scale).exp()
-            }
-            KickReward::Authors => self.step_reward(last) + self.miss_bonus(ball, field),
-        }
-    }
-
-    /// The authors' near-miss bonus: `miss_bonus` at the goal line, falling linearly to 0
-    /// `miss_zone` mm in front of it, for a ball at rest inside the cone from the kick point
-    /// to the posts.
-    fn miss_bonus(&self, ball: &KickedBall, field: &FieldParams) -> f64 {
-        let line = field.length / 2.0;
-        let depth = line - ball.pos.x;
-        if !(0.0..=self.miss_zone).contains(&depth) || ball.kick.x >= line {
-            return 0.0;
-        }
-        // Half-width of the cone at the ball's x, growing linearly from 0 at the kick point.
-        let half = field.goal_half_width * (ball.pos.x - ball.kick.x) / (line - ball.kick.x);
-        let centre = ball.kick.y * depth / (line - ball.kick.x);
-        if (ball.pos.y - centre).abs() <= half {
-            self.miss_bonus * (1.0 - depth / self.miss_zone)
-        } else {
-            0.0
+            KickReward::Authors if goal => self.goal_bonus(ball.pos.y),
+            KickReward::Authors => self.period_reward(last, &ball.pos, field),
         }
     }
 
@@ -363,18 +270,25 @@ impl KickingParams {
 struct KickedBall {
     /// Goal, Wide or Stopped.
     end: EndCause,
-    /// Where it crossed the goal line, left the field, or stopped.
+    /// Where it scored, left the field, or stopped.
     pos: Point2<f64>,
-    /// Where it was pushed from.
-    kick: Point2<f64>,
     /// |push heading - heading kick point->target| in deg.
     alpha_error: f64,
+}
+
+/// A push whose ball is rolling under [`RollOut::PerPeriod`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Roll {
+    /// |push heading - heading kick point->target| in deg (Eq. 2's alpha error).
+    pub alpha_error: f64,
 }
 
 /// A running kicking episode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Kicking {
     pub world: SoccerWorld,
+    /// The ball rolling after a push, under [`RollOut::PerPeriod`].
+    pub roll: Option<Roll>,
 }
 
 impl Kicking {
@@ -393,8 +307,16 @@ impl Kicking {
             phi = phi.signum() * (lo + phi.abs() / p.start_phi * (p.start_phi - lo));
         }
         let gamma = uniform(rng, -p.start_gamma, p.start_gamma);
+        Self::at(pose_for(&ball, &target, rho, gamma, phi), p, field)
+    }
+
+    /// An episode with the robot at `pose` (field frame) and the ball at its start.
+    pub fn at(pose: nalgebra::Isometry2<f64>, p: &KickingParams, field: &FieldParams) -> Self {
+        let target = field.opponent_goal();
+        let ball = Point2::new(target.x - p.ball_to_goal, 0.0);
         Self {
-            world: SoccerWorld::new(pose_for(&ball, &target, rho, gamma, phi), ball, target),
+            world: SoccerWorld::new(pose, ball, target),
+            roll: None,
         }
     }
 
@@ -406,18 +328,40 @@ impl Kicking {
         field: &FieldParams,
         rng: &mut R,
     ) -> TaskStep {
+        // The push's own period learns; the periods of the roll after it do not.
+        let rolled = self.roll.is_some();
+        let mut s = self.advance(action, p, m, field, rng);
+        s.rolling = rolled && s.end.is_none();
+        s
+    }
+
+    fn advance<R: Rng>(
+        &mut self,
+        action: [f64; 3],
+        p: &KickingParams,
+        m: Models<'_>,
+        field: &FieldParams,
+        rng: &mut R,
+    ) -> TaskStep {
+        if let Some(roll) = self.roll {
+            return roll::period(self, roll, p, m, field, rng);
+        }
         let w = &mut self.world;
         if let Some(pushed) = w.advance(action, m, Contact::Kick, rng) {
             let kick = w.ball.pos;
             let alpha_error = wrap_deg(pushed.heading - heading_deg(&(w.target - kick))).abs();
             let (end, pos) = match p.roll_out {
-                RollOut::Instant => roll_instantly(w, p, field),
-                RollOut::RealTime => roll_in_real_time(w, p, m, field, rng),
+                RollOut::Instant => roll::instantly(w, p, field),
+                RollOut::RealTime => roll::in_real_time(w, p, m, field, rng),
+                RollOut::PerPeriod => {
+                    // The push's period is an ordinary step; the roll follows, a step a period.
+                    self.roll = Some(Roll { alpha_error });
+                    return self.ordinary_end(p, m, field, rng);
+                }
             };
             let ball = KickedBall {
                 end,
                 pos,
-                kick,
                 alpha_error,
             };
             let r = p.push_reward(&ball, field, &w.exact());
@@ -426,8 +370,21 @@ impl Kicking {
             s.truncated = p.truncates(end);
             return s;
         }
+        self.ordinary_end(p, m, field, rng)
+    }
+
+    /// The output of a period in which the ball was not scored nor stopped: the period's
+    /// reward and the ends that do not depend on the ball (robot out, angle limits, timeout).
+    fn ordinary_end<R: Rng>(
+        &mut self,
+        p: &KickingParams,
+        m: Models<'_>,
+        field: &FieldParams,
+        rng: &mut R,
+    ) -> TaskStep {
+        let w = &self.world;
         let exact = w.exact();
-        let r = p.step_reward(&exact);
+        let r = p.period_reward(&exact, &w.ball.pos, field);
         let mut s = TaskStep::new(w.perceive(m, rng).to_array(), [r; 3]);
         let angles = p.ends == KickEnds::Eq2;
         s.end = if p.robot_out(&w.robot(), field) {
@@ -448,80 +405,5 @@ impl Kicking {
             }
         }
         s
-    }
-}
-
-/// [`RollOut::Instant`]: the robot stops, the ball's straight path is solved in closed form.
-fn roll_instantly(
-    w: &mut SoccerWorld,
-    p: &KickingParams,
-    field: &FieldParams,
-) -> (EndCause, Point2<f64>) {
-    w.walk.stop();
-    let path = field.ball_path(
-        &w.ball.pos,
-        &w.ball.direction,
-        w.ball.stopping_distance(p.soccer.ball_decel),
-    );
-    w.ball.pos = path.end;
-    w.ball.vel *= 0.0;
-    let end = if path.goal {
-        EndCause::Goal
-    } else if path.leaves_field {
-        EndCause::Wide
-    } else {
-        EndCause::Stopped
-    };
-    (end, path.end)
-}
-
-/// [`RollOut::RealTime`]: control periods with a zero command until the ball stops, crosses
-/// the goal line between the posts, or (under [`KickEnds::Eq2`]) leaves the field. The ball
-/// moves by explicit Euler per period (the authors'); the robot does not touch it again: it
-/// slows from below 140 mm/s while the ball leaves at several times that.
-fn roll_in_real_time<R: Rng>(
-    w: &mut SoccerWorld,
-    p: &KickingParams,
-    m: Models<'_>,
-    field: &FieldParams,
-    rng: &mut R,
-) -> (EndCause, Point2<f64>) {
-    let line = field.length / 2.0;
-    let period = m.walk.period;
-    let dt = period / f64::from(m.walk.substeps);
-    loop {
-        let v = w.command_period([0.0; 3], m, rng);
-        for _ in 0..m.walk.substeps {
-            w.walk.substep(v, dt, m.realism);
-        }
-        let before = w.ball.pos;
-        let speed = w.ball.speed();
-        w.ball.pos += w.ball.vel * period;
-        w.ball.vel = w.ball.direction * (speed - p.soccer.ball_decel * period).max(0.0);
-        let after = w.ball.pos;
-        if before.x < line && after.x >= line {
-            // The path is straight: interpolate the crossing point exactly.
-            let f = (line - before.x) / (after.x - before.x);
-            let y = before.y + f * (after.y - before.y);
-            if y.abs() < field.goal_half_width {
-                let at = Point2::new(line, y);
-                w.ball.pos = at;
-                w.ball.vel *= 0.0;
-                return (EndCause::Goal, at);
-            }
-        }
-        let on_field = field.contains(&after);
-        if p.ends == KickEnds::Eq2 && !on_field {
-            w.ball.vel *= 0.0;
-            return (EndCause::Wide, after);
-        }
-        if w.ball.speed() == 0.0 {
-            let end = if on_field {
-                EndCause::Stopped
-            } else {
-                EndCause::Wide
-            };
-            return (end, after);
-        }
     }
 }
