@@ -4,6 +4,7 @@
 //! same end at the same step, and the same return.
 
 use drl::presets::{kicking, Simulator, SourceQuality};
+use drl::source::LinearSource;
 use drl::{Controller, EpisodeEnd, FirstAction, Scheme};
 use nao_plant::{wrap_deg, EndCause, KickModel, Plant, PlantConfig, TaskConfig, WorldView};
 use nalgebra::{Isometry2, Vector2};
@@ -90,9 +91,18 @@ struct Episode {
     ret: f64,
 }
 
-fn run(starts: &Table, id: usize) -> Episode {
+/// What commands the robot: the HQ source through the controller (snapped to the action
+/// grid), or its continuous velocity.
+#[derive(Clone, Copy)]
+enum Actor {
+    Grid,
+    Continuous,
+}
+
+fn run(starts: &Table, id: usize, actor: Actor) -> Episode {
     let mut p = plant();
     let mut c = source();
+    let hq = LinearSource::kicking_hq();
     p.restart_kicking_at(our_pose(
         starts.get(id, "x"),
         starts.get(id, "y"),
@@ -107,10 +117,12 @@ fn run(starts: &Table, id: usize) -> Episode {
     };
     loop {
         let o = *p.output();
-        let a = if o.rolling {
-            c.step_without_update(&o.obs, &o.rewards).to_vec()
-        } else {
-            c.step(&o.obs, &o.rewards, EpisodeEnd::None).to_vec()
+        let a = match actor {
+            Actor::Grid if o.rolling => c.step_without_update(&o.obs, &o.rewards).to_vec(),
+            Actor::Grid => c.step(&o.obs, &o.rewards, EpisodeEnd::None).to_vec(),
+            // Their continuous source's first call is fed another vector: (120, 0, 0).
+            Actor::Continuous if e.rows.len() == 1 => vec![120.0, 0.0, 0.0],
+            Actor::Continuous => hq.action(&o.obs).as_slice().to_vec(),
         };
         let o = *p.step(&a);
         e.ret += o.rewards[0];
@@ -127,13 +139,13 @@ fn run(starts: &Table, id: usize) -> Episode {
 }
 
 /// Every row of `file`'s trajectories, its contact steps, ends and returns.
-fn reproduces(name: &str) {
+fn reproduces(name: &str, actor: Actor) {
     let starts = table("kicking/starts.csv");
     let traj = table(&format!("kicking/{name}-trajectories.csv"));
     let eps = table(&format!("kicking/{name}-episodes.csv"));
     let mut at = 0;
     for id in 0..starts.len() {
-        let ours = run(&starts, id);
+        let ours = run(&starts, id, actor);
         let steps = eps.get(id, "steps") as usize;
         assert_eq!(ours.rows.len() - 1, steps, "start {id}: end step");
         for (k, mine) in ours.rows.iter().enumerate() {
@@ -179,5 +191,10 @@ fn reproduces(name: &str) {
 
 #[test]
 fn hq_grid_reproduces_every_row_of_their_simulator() {
-    reproduces("hq-grid");
+    reproduces("hq-grid", Actor::Grid);
+}
+
+#[test]
+fn hq_continuous_reproduces_every_row_of_their_simulator() {
+    reproduces("hq-continuous", Actor::Continuous);
 }

@@ -110,18 +110,34 @@ pub struct LinearSource {
     pub branches: Vec<Branch>,
     /// Gains where no branch applies.
     pub default: Gains,
+    /// `[min, max]` of rho, gamma and phi, clipped before the gains and branches see them
+    /// (the authors' code feeds its sources the learners' clipped state); none: unclipped.
+    #[serde(default)]
+    pub input_clip: Option<[[f64; 2]; 3]>,
 }
 
+/// The learners' kicking state box `[rho mm, gamma deg, phi deg]`, which the authors' code
+/// clips every observation to before the source and the features see it.
+pub const KICKING_STATE_BOX: [[f64; 2]; 3] = [[0.0, 800.0], [-70.0, 70.0], [-90.0, 90.0]];
+
 impl LinearSource {
-    /// The source action for an observation `[rho, gamma, phi, ...]` (unclipped).
+    /// The source action for an observation `[rho, gamma, phi, ...]` (clipped first when
+    /// [`Self::input_clip`] says so).
     pub fn action(&self, obs: &[f64]) -> Vector3<f64> {
-        let x = Vector3::from_fn(|i, _| obs.get(i).copied().unwrap_or(0.0));
+        let mut o = [0.0; 4];
+        let n = obs.len().min(4);
+        o[..n].copy_from_slice(&obs[..n]);
+        if let Some(bounds) = &self.input_clip {
+            for (v, [lo, hi]) in o.iter_mut().zip(bounds) {
+                *v = v.clamp(*lo, *hi);
+            }
+        }
         let g = self
             .branches
             .iter()
-            .find(|b| b.when.holds(obs))
+            .find(|b| b.when.holds(&o[..n]))
             .map_or(&self.default, |b| &b.gains);
-        g.apply(x)
+        g.apply(Vector3::new(o[0], o[1], o[2]))
     }
 
     /// True when every number is finite.
@@ -155,6 +171,7 @@ impl LinearSource {
                 gains: near,
             }],
             default: Self::kick_far(),
+            input_clip: Some(KICKING_STATE_BOX),
         }
     }
 
@@ -163,6 +180,7 @@ impl LinearSource {
         Self {
             branches: Vec::new(),
             default: Self::kick_far(),
+            input_clip: Some(KICKING_STATE_BOX),
         }
     }
 
@@ -176,6 +194,7 @@ impl LinearSource {
         Self {
             branches: Vec::new(),
             default,
+            input_clip: None,
         }
     }
 }

@@ -210,6 +210,7 @@ impl Params {
                     offset: self.offsets,
                     ..Gains::default()
                 },
+                input_clip: None,
             }),
             (_, "none") => None,
             (task, other) => {
