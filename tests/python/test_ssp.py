@@ -82,7 +82,7 @@ def test_the_ssp_holds_the_ssd_and_both_fmus_and_validates(ssp):
         validate_tree(etree.ElementTree(s).getroot(), "SystemStructureParameterValues.xsd")
     ssd = read_ssd(ssp)
     conns = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
-    plant_out = ["rho", "gamma", "phi", "psi", "reward_x", "reward_y", "reward_theta", "done", "truncated"]
+    plant_out = ["rho", "gamma", "phi", "psi", "reward_x", "reward_y", "reward_theta", "done", "truncated", "rolling"]
     expected = {("plant", n, "controller", n) for n in plant_out}
     expected |= {("controller", n, "plant", n) for n in ["vx", "vy", "vtheta"]}
     assert conns == expected

@@ -6,7 +6,7 @@
 //! and output of the models' own variable tables, so the SSD cannot drift from the
 //! modelDescription.xml that [`crate::pack`] generates from the same tables. Connections join
 //! each input to the output of the same name on the other component (plant `rho` ...
-//! `done` and `truncated` to the controller, controller `vx`, `vy`, `vtheta` to the plant); an
+//! `done`, `truncated` and `rolling` to the controller, controller `vx`, `vy`, `vtheta` to the plant); an
 //! input without a partner is an error, not a silently open loop, except the controller's
 //! `truncated` against a plant without one (then every end is terminal, as in the master). The scheme's parameters are the runner's
 //! for run 0 ([`crate::runner::job::controller_params`], [`crate::runner::job::plant_params`]),
@@ -38,9 +38,10 @@ use crate::runner::job::{controller_params, plant_params};
 use crate::runner::{Job, Plan};
 use crate::scenario::{find_parameter, Scenario, Value};
 
-/// Inputs that may stay open: the controller's `truncated` keeps its start value (false:
-/// every end is terminal) against a plant that has no `truncated` output.
-const OPTIONAL_INPUTS: [&str; 1] = ["truncated"];
+/// Inputs that may stay open against a plant without the output: the controller's
+/// `truncated` keeps its start value (false: every end is terminal), and so does its
+/// `rolling` (false: every step learns).
+const OPTIONAL_INPUTS: [&str; 2] = ["truncated", "rolling"];
 
 /// The component names inside the SSD (and the prefixes of fmpy's `parameter_set` names).
 pub const CONTROLLER: &str = "controller";
@@ -353,7 +354,7 @@ mod tests {
         let ssd = system_structure(&s, neash(&s)).unwrap();
         let to_controller = ssd.matches("startElement=\"plant\"").count();
         let to_plant = ssd.matches("startElement=\"controller\"").count();
-        assert_eq!((to_controller, to_plant), (9, 3), "{ssd}");
+        assert_eq!((to_controller, to_plant), (10, 3), "{ssd}");
         for name in [
             "rho",
             "gamma",
@@ -364,6 +365,7 @@ mod tests {
             "reward_theta",
             "done",
             "truncated",
+            "rolling",
         ] {
             assert!(ssd.contains(&format!(
                 "startElement=\"plant\" startConnector=\"{name}\" endElement=\"controller\" \
