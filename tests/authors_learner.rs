@@ -109,7 +109,11 @@ fn probe_error(ls: &[Learner], f: &Features, q_file: &str) -> (f64, f64) {
         worst = worst.max((ours - q).abs());
         top = top.max(q.abs());
     }
-    assert_eq!(theirs.len(), 50 * (16 + 15 + 17), "every probe, agent and action");
+    assert_eq!(
+        theirs.len(),
+        50 * (16 + 15 + 17),
+        "every probe, agent and action"
+    );
     (worst, top)
 }
 
@@ -134,10 +138,16 @@ fn every_update_equals_theirs_with_the_step_factor() {
             (ours.q_after_vx, "q_after_vx"),
         ] {
             let q = theirs.get(row, col);
-            assert!((ours - q).abs() <= 1e-9 * top, "row {row}: {col} {ours} {q}");
+            assert!(
+                (ours - q).abs() <= 1e-9 * top,
+                "row {row}: {col} {ours} {q}"
+            );
         }
         let sum = theirs.get(row, "sum_features");
-        assert!((ours.sum_features - sum).abs() < 1e-12, "row {row}: features");
+        assert!(
+            (ours.sum_features - sum).abs() < 1e-12,
+            "row {row}: features"
+        );
     }
 }
 

@@ -6,8 +6,8 @@
 use drl::presets::{kicking, Simulator, SourceQuality};
 use drl::source::LinearSource;
 use drl::{Controller, EpisodeEnd, FirstAction, Scheme};
-use nao_plant::{wrap_deg, EndCause, KickModel, Plant, PlantConfig, TaskConfig, WorldView};
 use nalgebra::{Isometry2, Vector2};
+use nao_plant::{wrap_deg, EndCause, KickModel, Plant, PlantConfig, TaskConfig, WorldView};
 
 use crate::reference_data::{table, Table};
 

@@ -184,9 +184,11 @@ impl Wiring {
             // its update (the authors' roll-out).
             if p.get("rolling").is_some() {
                 plant_ends.push(p.vr("rolling", VarType::Boolean)?);
-                ctrl_ends.push(c.vr("rolling", VarType::Boolean).context(
-                    "the plant reports its ball's roll, the controller cannot take it",
-                )?);
+                ctrl_ends.push(
+                    c.vr("rolling", VarType::Boolean).context(
+                        "the plant reports its ball's roll, the controller cannot take it",
+                    )?,
+                );
             }
         }
         Ok(Wiring {

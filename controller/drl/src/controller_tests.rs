@@ -150,10 +150,10 @@ fn policy_round_trip_and_rejections() {
     ));
     assert!(matches!(c.restore(&bytes), Err(PolicyError::Magic { .. })));
     let mut newer = bytes.clone();
-    newer[8] = 3;
+    newer[8] = 4;
     assert!(matches!(
         c.load_policy(&newer),
-        Err(PolicyError::Version { found: 3 })
+        Err(PolicyError::Version { found: 4 })
     ));
     // A version 1 file (before draw sharing, softmax, NeASh and raw-trace settings): a
     // clear refusal, not a misread.
@@ -440,9 +440,11 @@ fn crl_and_source_only_act_in_range() {
         s.step(&[50.0, 10.0, 20.0, 0.0], &[0.0; 3], N),
         &[120.0, -20.0, -18.75]
     );
+    // phi 200 is clipped to the learners' box (90) before the source sees it, as the
+    // authors' code does: vy = -0.1 * 90 snaps to -10.
     assert_eq!(
         s.step(&[500.0, 10.0, 200.0, 0.0], &[0.0; 3], N),
-        &[120.0, -20.0, 11.25]
+        &[120.0, -10.0, 11.25]
     );
 }
 

@@ -65,7 +65,8 @@ pub mod transfer;
 
 pub use config::{
     AgentConfig, ConfigError, ControllerConfig, CrlConfig, CrlReward, DrawSharing,
-    ExplorationParams, ExplorationRule, FirstAction, NeashExploit, NeashSpread, Scheme, MAX_WEIGHTS,
+    ExplorationParams, ExplorationRule, FirstAction, NeashExploit, NeashSpread, Scheme,
+    MAX_WEIGHTS,
 };
 pub use controller::{Controller, EpisodeEnd, StepError};
 pub use policy_file::PolicyError;

@@ -258,7 +258,9 @@ impl System {
 
     /// A new episode for every learner (traces and step factor).
     pub fn begin_episode(&mut self) {
-        self.units.iter_mut().for_each(|u| u.learner.begin_episode());
+        self.units
+            .iter_mut()
+            .for_each(|u| u.learner.begin_episode());
     }
 }
 

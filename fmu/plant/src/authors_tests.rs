@@ -51,35 +51,56 @@ fn goal_counts_at_half_width_1500() {
 }
 
 #[test]
-fn the_ball_rolls_out_in_real_time_without_learning() {
+fn the_ball_rolls_a_step_a_period_and_nothing_is_learned_from_the_roll() {
     let mut plant = Plant::new(quiet(KickModel::Authors2d), 1).unwrap();
     place(&mut plant, 200.0, 0.0, 0.0);
-    let (o, steps) = kick(&mut plant, [120.0, 0.0, 0.0]);
-    // The push, the roll and the end come out of one step: the learners see one update.
-    assert_eq!(o.end, EndCause::Goal);
-    assert!(o.done && o.truncated, "the authors' ends bootstrap");
+    // 8, 16, then 24 mm a period: within 50 mm of the ball in the 8th, an ordinary step.
+    let mut pushed_at = None;
+    let mut rolling = 0;
+    for k in 1..=100 {
+        // The command during the roll is ignored: the robot slows at its rate limit.
+        let o = *plant.step(&[120.0, 0.0, 0.0]);
+        let ball = match plant.world() {
+            WorldView::Soccer { ball_velocity, .. } => ball_velocity.norm(),
+            _ => unreachable!(),
+        };
+        if pushed_at.is_none() && ball > 0.0 {
+            pushed_at = Some(k);
+            assert!(!o.rolling && !o.done, "the push's own period learns");
+            continue;
+        }
+        if o.done {
+            // A straight 1440 mm/s push rolls sqrt-law 1388.7 mm, short of the line 1500 mm
+            // away: stopped, one period after the halt; every authors' end bootstraps.
+            assert_eq!(o.end, EndCause::Stopped);
+            assert!(o.truncated && !o.rolling);
+            break;
+        }
+        if pushed_at.is_some() {
+            assert!(o.rolling, "period {k} of the roll");
+            rolling += 1;
+        }
+    }
+    assert_eq!(pushed_at, Some(8));
+    // 8 periods of motion, then the halted one ends it: 8 rolling steps, the 9th ends.
+    assert_eq!(rolling, 8);
     let world = match plant.state {
         TaskState::Kicking(k) => k.world,
         _ => unreachable!(),
     };
-    // 200 mm at 40, 80, 120 mm/s takes 3 periods; the roll of a 1440 mm/s ball to the line
-    // (Euler per period: 288, 258, 228, 198, 168, 138, 108, 78 mm = 1464 mm, then 48 more)
-    // about 9 more, on the episode's clock.
-    let roll = world.time - 0.2 * steps as f64;
-    assert!(
-        (1.5..2.1).contains(&roll),
-        "roll {roll} s after {steps} steps"
-    );
-    // The robot was commanded to zero and slowed at its rate limit (40 mm/s per period):
-    // it stands still at the end, some way past where it pushed.
     assert_eq!(world.walk.command, [0.0; 3]);
-    assert!(world.robot().x > plant.config().field.length / 2.0 - 1500.0 - 40.0);
-    // The reward is the authors' goal bonus: 200 exp(-|y| / 500), y about 0.
-    assert!(
-        o.rewards[0] > 195.0 && o.rewards[0] <= 200.0,
-        "{:?}",
-        o.rewards
-    );
+    let rolled = world.ball.pos.x - (plant.config().field.length / 2.0 - 1500.0);
+    assert!((rolled - 1388.7).abs() < 2.0, "{rolled}");
+
+    // The in-step roll (`roll_out = real-time`): the push, the roll and the end in one step.
+    let mut c = quiet(KickModel::Authors2d);
+    if let TaskConfig::Kicking(k) = &mut c.task {
+        k.roll_out = crate::RollOut::RealTime;
+    }
+    let mut plant = Plant::new(c, 1).unwrap();
+    place(&mut plant, 200.0, 0.0, 0.0);
+    let (o, steps) = kick(&mut plant, [120.0, 0.0, 0.0]);
+    assert_eq!((o.end, steps), (EndCause::Stopped, 8));
 
     // eq2: the same push ends in the same step, the robot stopped on the spot, and the
     // closed-form roll (v^2 / 2a = 1382 mm) stops 118 mm short.

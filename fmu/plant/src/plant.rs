@@ -376,7 +376,10 @@ impl Plant {
             return Err(StartError::Running);
         }
         let t = Kicking::at(pose, p, &c.field);
-        self.output.obs = t.world.perceive(Models::of(c, &p.soccer), &mut self.rng).to_array();
+        self.output.obs = t
+            .world
+            .perceive(Models::of(c, &p.soccer), &mut self.rng)
+            .to_array();
         self.state = TaskState::Kicking(t);
         Ok(&self.output)
     }

@@ -360,7 +360,7 @@ fn same_seed_same_episodes_and_snapshots_continue_bit_for_bit() {
     assert!(matches!(p.restore(b"junk"), Err(SnapshotError::Decode(_))));
     let s = String::from_utf8(p.snapshot())
         .unwrap()
-        .replacen("\"version\":2", "\"version\":7", 1);
+        .replacen("\"version\":3", "\"version\":7", 1);
     assert!(matches!(
         p.restore(s.as_bytes()),
         Err(SnapshotError::Version { found: 7, .. })

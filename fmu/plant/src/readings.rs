@@ -108,7 +108,10 @@ impl Readings<'_> {
             choice("push_reference", self.push_reference)?,
         );
         set(&mut s.speed_noise, choice("speed_noise", self.speed_noise)?);
-        set(&mut s.push_heading, choice("push_heading", self.push_heading)?);
+        set(
+            &mut s.push_heading,
+            choice("push_heading", self.push_heading)?,
+        );
         set(&mut s.perception, choice("perception", self.perception)?);
         Ok(())
     }
@@ -207,7 +210,7 @@ mod tests {
         assert_eq!(k.soccer.push_reference, PushReference::Bearing);
         assert_eq!(
             (k.roll_out, k.end_signal),
-            (RollOut::RealTime, EndSignal::Bootstrap)
+            (RollOut::PerPeriod, EndSignal::Bootstrap)
         );
         assert_eq!(c.field.goal_half_width, 750.0);
         // No model: the configuration's reading (eq2 by default).
