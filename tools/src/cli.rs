@@ -40,6 +40,9 @@ pub enum Command {
     Run(RunArgs),
     /// Hill-climb scheme parameters on our plant and write the best as a scenario file.
     Tune(TuneArgs),
+    /// Run a source or a policy on the kicking plant from given start poses, one episode
+    /// each, with the columns of the authors' reference trajectories.
+    Rollout(crate::rollout::RolloutArgs),
     /// Re-render the reports and plots of a finished run directory.
     Plot {
         /// A directory written by `naodrl run`.

@@ -10,7 +10,8 @@
 //!   [`report`]s; [`scenario`] reads the TOML files; [`ablation`] runs a scenario under a
 //!   list of variants.
 //! - [`pack`], [`simulate`], [`ssp`]: FMUs out, any FMU simulated alone, the loop as SSP.
-//! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters.
+//! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters;
+//!   [`rollout`]: a controller from given start poses, as the authors' reference rows.
 //! - [`robot`]: the bridge, the emulated robot, the recorder, the message codec.
 #![deny(missing_docs)]
 
@@ -21,6 +22,7 @@ pub mod master;
 pub mod pack;
 pub mod report;
 pub mod robot;
+pub mod rollout;
 pub mod runner;
 pub mod scenario;
 pub mod simulate;

@@ -18,6 +18,7 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Run(args) => naodrl::runner::run_command(&args).map(|_| ()),
         Command::Tune(args) => naodrl::tune::tune(&args),
+        Command::Rollout(args) => naodrl::rollout::rollout(&args),
         Command::Plot { dir } => {
             let png = naodrl::report::plot_dir(&dir)?;
             println!("{}", png.display());
