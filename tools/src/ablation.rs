@@ -145,8 +145,20 @@ fn slug(k: usize, name: &str) -> String {
     format!("{k:02}-{}", words.join("-"))
 }
 
-/// `naodrl run` on an ablation file.
-pub fn run(args: &RunArgs) -> anyhow::Result<Vec<AblationRow>> {
+/// One variant ready to run: its directory name under the output directory, its name in
+/// the table, and the base scenario under it.
+pub struct VariantScenario {
+    /// `<k>-<slug>`.
+    pub dir: String,
+    /// The variant's name.
+    pub name: String,
+    /// The base scenario with the variant's parameters.
+    pub scenario: Scenario,
+}
+
+/// The run arguments of every variant (the ablation's schemes unless `--schemes` names
+/// others) and the variants' scenarios, in table order.
+pub fn variants(args: &RunArgs) -> anyhow::Result<(RunArgs, Vec<VariantScenario>)> {
     let ablation = Ablation::load(&args.scenario)?;
     let dir = args.scenario.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&ablation.base);
@@ -156,25 +168,47 @@ pub fn run(args: &RunArgs) -> anyhow::Result<Vec<AblationRow>> {
     if args_for.schemes.is_empty() {
         args_for.schemes = ablation.schemes.clone();
     }
+    let variants = ablation
+        .variants
+        .iter()
+        .enumerate()
+        .map(|(k, variant)| {
+            Ok(VariantScenario {
+                dir: slug(k, &variant.name),
+                name: variant.name.clone(),
+                scenario: Ablation::scenario(&base_text, variant)?,
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok((args_for, variants))
+}
+
+/// `naodrl run` on an ablation file.
+pub fn run(args: &RunArgs) -> anyhow::Result<Vec<AblationRow>> {
+    let (args_for, variants) = variants(args)?;
     let mut rows = Vec::new();
-    for (k, variant) in ablation.variants.iter().enumerate() {
-        let scenario = Ablation::scenario(&base_text, variant)?;
-        let out = args.out.join(slug(k, &variant.name));
+    for (k, variant) in variants.into_iter().enumerate() {
         eprintln!("== variant {}: {}", k, variant.name);
-        let plan = runner::plan(&args_for, scenario, &out)?;
+        let plan = runner::plan(&args_for, variant.scenario, &args.out.join(&variant.dir))?;
         let summary = runner::run(&plan)?;
         let first = args_for.schemes.first().map(String::as_str);
         rows.extend(rows_of(&variant.name, &summary, first));
     }
-    let md = markdown(&rows, &args.scenario);
-    std::fs::create_dir_all(&args.out)?;
-    std::fs::write(args.out.join("ablation.md"), &md)?;
-    std::fs::write(
-        args.out.join("ablation.json"),
-        serde_json::to_string_pretty(&rows)? + "\n",
-    )?;
-    eprintln!("{md}");
+    eprintln!("{}", write_tables(&args.out, &rows, &args.scenario)?);
     Ok(rows)
+}
+
+/// Writes `ablation.md` and `ablation.json` into `out` and returns the markdown; `file` is
+/// the ablation file as the command line named it (the markdown's title).
+pub fn write_tables(out: &Path, rows: &[AblationRow], file: &Path) -> anyhow::Result<String> {
+    let md = markdown(rows, file);
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::write(out.join("ablation.md"), &md)?;
+    std::fs::write(
+        out.join("ablation.json"),
+        serde_json::to_string_pretty(rows)? + "\n",
+    )?;
+    Ok(md)
 }
 
 /// The rows of one variant's summary, compared with the scheme `first` (default: the

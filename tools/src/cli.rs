@@ -38,6 +38,12 @@ pub enum Command {
     /// Run a scenario: every scheme, every run, and the reports; on an ablation file, every
     /// variant of its base scenario and the ablation table.
     Run(RunArgs),
+    /// Merge the shard directories of one run into the run directory the one-process run
+    /// writes.
+    Merge(MergeArgs),
+    /// Write a Slurm job array for a scenario's shards, a dependent merge job and a script
+    /// that submits both.
+    Slurm(SlurmArgs),
     /// Hill-climb scheme parameters on our plant and write the best as a scenario file.
     Tune(TuneArgs),
     /// Re-render the reports and plots of a finished run directory.
@@ -142,6 +148,73 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only shard K of N (K from 0 to N-1): every Nth job of the plan, starting at the
+    /// Kth, into a shard directory for `naodrl merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::sweep::Shard>,
+}
+
+/// Arguments of `naodrl merge`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MergeArgs {
+    /// The shard directories (`naodrl run --shard K/N --out DIR`), in any order.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Output directory: new, empty, or an earlier merge of the same shards.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `naodrl slurm`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SlurmArgs {
+    /// Scenario or ablation file (as the jobs will name it, from the current directory).
+    pub scenario: PathBuf,
+    /// Shards: array tasks 0 to N-1, one `naodrl run --shard K/N` each.
+    #[arg(long)]
+    pub shards: usize,
+    /// Where the scripts go; the shards write DIR/shards/K, the merge DIR/merged.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Schemes to run (default: all of the scenario).
+    #[arg(long, value_delimiter = ',')]
+    pub schemes: Vec<String>,
+    /// Runs per scheme (default: the scenario's).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Episodes per run (default: the scenario's).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Base seed (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Native models or the packed FMUs.
+    #[arg(long, value_enum, default_value_t = Via::Native)]
+    pub via: Via,
+    /// sbatch --partition.
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// sbatch --time of each task and of the merge.
+    #[arg(long, default_value = "1:00:00")]
+    pub time: String,
+    /// sbatch --cpus-per-task: each shard runs that many jobs at once.
+    #[arg(long, default_value_t = 1)]
+    pub cpus_per_task: usize,
+    /// sbatch --mem (per task), e.g. 2G.
+    #[arg(long)]
+    pub mem: Option<String>,
+    /// sbatch --account.
+    #[arg(long)]
+    pub account: Option<String>,
+    /// Run at most this many shards at once (--array=0-N%M).
+    #[arg(long)]
+    pub max_parallel: Option<usize>,
+    /// Any other sbatch option, for both scripts (repeatable), e.g. --sbatch=--qos=short.
+    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+    pub sbatch: Vec<String>,
+    /// The naodrl binary the jobs run (default: this one).
+    #[arg(long)]
+    pub naodrl: Option<PathBuf>,
 }
 
 /// Arguments of `naodrl robot`.

@@ -8,7 +8,8 @@
 //!   [`fmi2::Slave`] (natively or through the packed FMUs).
 //! - [`runner`]: a scenario's schemes and runs on all cores, checkpoints and resume, and the
 //!   [`report`]s; [`scenario`] reads the TOML files; [`ablation`] runs a scenario under a
-//!   list of variants.
+//!   list of variants; [`sweep`] cuts a run into shards for other machines and merges them
+//!   back, and [`slurm`] writes the Slurm job array that runs them.
 //! - [`pack`], [`simulate`], [`ssp`]: FMUs out, any FMU simulated alone, the loop as SSP.
 //! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters.
 //! - [`robot`]: the bridge, the emulated robot, the recorder, the message codec.
@@ -24,5 +25,7 @@ pub mod robot;
 pub mod runner;
 pub mod scenario;
 pub mod simulate;
+pub mod slurm;
 pub mod ssp;
+pub mod sweep;
 pub mod tune;

@@ -13,10 +13,20 @@ fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Simulate(args) => naodrl::simulate::simulate(&args),
-        Command::Run(args) if naodrl::ablation::is_ablation(&args.scenario)? => {
-            naodrl::ablation::run(&args).map(|_| ())
+        Command::Run(args) => match args.shard {
+            Some(shard) => naodrl::sweep::run_shard(&args, shard).map(|_| ()),
+            None if naodrl::ablation::is_ablation(&args.scenario)? => {
+                naodrl::ablation::run(&args).map(|_| ())
+            }
+            None => naodrl::runner::run_command(&args).map(|_| ()),
+        },
+        Command::Merge(args) => naodrl::sweep::merge(&args.shards, &args.out).map(|_| ()),
+        Command::Slurm(args) => {
+            for path in naodrl::slurm::write_scripts(&args)? {
+                println!("{}", path.display());
+            }
+            Ok(())
         }
-        Command::Run(args) => naodrl::runner::run_command(&args).map(|_| ()),
         Command::Tune(args) => naodrl::tune::tune(&args),
         Command::Plot { dir } => {
             let png = naodrl::report::plot_dir(&dir)?;

@@ -30,6 +30,8 @@ pub struct JobOutcome {
     pub records: Vec<EpisodeRecord>,
     /// Wall time of the job (s), 0 when reused.
     pub wall_s: f64,
+    /// Whether it was read back from its run file (`--resume`) rather than run.
+    pub reused: bool,
 }
 
 /// What every job shares.
@@ -279,6 +281,7 @@ fn drive<C: Slave, P: Slave>(
     Ok(JobOutcome {
         records,
         wall_s: 0.0,
+        reused: false,
     })
 }
 

@@ -28,10 +28,12 @@ use anyhow::Context;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::cli::{RunArgs, Via};
-use crate::report::{self, EpisodeRecord, EpisodeWriter, PaperFigures, Summary};
+use serde::{Deserialize, Serialize};
+
+use crate::report::{self, EpisodeRecord, EpisodeWriter, MetricSpec, PaperFigures, Summary};
 use crate::scenario::{Scenario, SchemeSpec};
 
-pub use checkpoint::PlanFingerprint;
+pub use checkpoint::{PlanFingerprint, PLAN_FILE};
 pub use job::{run_job, Job, JobOutcome};
 
 /// Everything a run of a scenario needs, after the command line has been applied.
@@ -130,9 +132,9 @@ pub fn run_file(out: &Path, scheme: &str, run: usize) -> PathBuf {
     out.join("runs").join(scheme).join(format!("run-{run}.csv"))
 }
 
-/// Runs a plan and writes its reports.
-pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
-    let fingerprint = PlanFingerprint::of(
+/// The fingerprint of a plan: what `plan.json` holds.
+pub fn fingerprint(plan: &Plan) -> anyhow::Result<PlanFingerprint> {
+    PlanFingerprint::of(
         &plan.scenario,
         plan.schemes
             .iter()
@@ -140,7 +142,37 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
             .collect(),
         plan.seed,
         plan.episodes,
-    )?;
+    )
+}
+
+/// Every job of a plan, in report order: scheme by scheme, run by run.
+pub fn all_jobs(plan: &Plan) -> Vec<Job> {
+    plan.schemes
+        .iter()
+        .flat_map(|&i| (0..plan.runs).map(move |run| Job { scheme: i, run }))
+        .collect()
+}
+
+/// Runs a plan and writes its reports.
+pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
+    let fmu_dir = prepare(plan)?;
+    let jobs = all_jobs(plan);
+    let outcomes = execute(plan, fmu_dir.as_deref(), &jobs)?;
+    let mut wall: BTreeMap<String, f64> = BTreeMap::new();
+    let mut records: Vec<EpisodeRecord> = Vec::new();
+    for (job, outcome) in jobs.iter().zip(outcomes) {
+        let scheme = &plan.scenario.schemes[job.scheme];
+        *wall.entry(scheme.name.clone()).or_default() += outcome.wall_s;
+        records.extend(outcome.records);
+    }
+    ReportSpec::of(plan).write(&plan.out, &records, &wall)
+}
+
+/// Readies the output directory of a plan: checks it may be resumed (with `--resume`),
+/// writes `plan.json`, creates `policies/` and packs the FMUs of an FMU run. Returns where
+/// the FMUs are.
+pub fn prepare(plan: &Plan) -> anyhow::Result<Option<PathBuf>> {
+    let fingerprint = fingerprint(plan)?;
     if plan.resume {
         fingerprint.check_resume(&plan.out)?;
     }
@@ -148,27 +180,29 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
     let policies = plan.out.join("policies");
     std::fs::create_dir_all(&policies)
         .with_context(|| format!("creating {}", policies.display()))?;
-    let fmu_dir = match plan.via {
+    match plan.via {
         Via::Fmu => {
             let dir = plan.out.join("fmus");
             crate::pack::pack(&dir)?;
-            Some(dir)
+            Ok(Some(dir))
         }
-        Via::Native => None,
-    };
-    let jobs: Vec<Job> = plan
-        .schemes
-        .iter()
-        .flat_map(|&i| (0..plan.runs).map(move |run| Job { scheme: i, run }))
-        .collect();
-    let bars = Bars::new(plan);
+        Via::Native => Ok(None),
+    }
+}
+
+/// Runs `jobs` of a [`prepare`]d plan on the plan's worker threads (reusing finished ones on
+/// `--resume`) and returns their outcomes in the order of `jobs`. Each finished job leaves
+/// its run file and its policy in the output directory.
+pub fn execute(
+    plan: &Plan,
+    fmu_dir: Option<&Path>,
+    jobs: &[Job],
+) -> anyhow::Result<Vec<JobOutcome>> {
+    let bars = Bars::new(plan, jobs);
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<anyhow::Result<JobOutcome>>>> =
         Mutex::new((0..jobs.len()).map(|_| None).collect());
-    let ctx = job::Context {
-        plan,
-        fmu_dir: fmu_dir.as_deref(),
-    };
+    let ctx = job::Context { plan, fmu_dir };
     std::thread::scope(|scope| {
         for _ in 0..plan.jobs.clamp(1, jobs.len().max(1)) {
             scope.spawn(|| {
@@ -184,36 +218,74 @@ pub fn run(plan: &Plan) -> anyhow::Result<Summary> {
         }
     });
     bars.finish();
-    let mut wall: BTreeMap<String, f64> = BTreeMap::new();
-    let mut records: Vec<EpisodeRecord> = Vec::new();
-    for (job, outcome) in jobs
-        .iter()
+    jobs.iter()
         .zip(results.into_inner().expect("workers joined"))
-    {
-        let scheme = &plan.scenario.schemes[job.scheme];
-        let outcome = outcome
-            .expect("every job ran")
-            .with_context(|| format!("scheme {} run {}", scheme.name, job.run))?;
-        *wall.entry(scheme.name.clone()).or_default() += outcome.wall_s;
-        records.extend(outcome.records);
+        .map(|(job, outcome)| {
+            outcome.expect("every job ran").with_context(|| {
+                format!(
+                    "scheme {} run {}",
+                    plan.scenario.schemes[job.scheme].name, job.run
+                )
+            })
+        })
+        .collect()
+}
+
+/// What the reports of a run need besides its records: kept in a shard's manifest, so that
+/// `naodrl merge` writes the reports without the scenario file. Its numbers (a threshold,
+/// the paper's figures) are short decimals, which JSON gives back bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// The scenario's name.
+    pub scenario: String,
+    /// Its performance index.
+    pub metric: MetricSpec,
+    /// Episodes per run.
+    pub episodes: usize,
+    /// The paper's figures, by scheme.
+    pub paper: BTreeMap<String, PaperFigures>,
+    /// The schemes, in report order.
+    pub schemes: Vec<String>,
+}
+
+impl ReportSpec {
+    /// The report inputs of a plan.
+    pub fn of(plan: &Plan) -> ReportSpec {
+        ReportSpec {
+            scenario: plan.scenario.name.clone(),
+            metric: plan.scenario.metric.clone(),
+            episodes: plan.episodes,
+            paper: paper_figures(plan),
+            schemes: plan
+                .schemes
+                .iter()
+                .map(|&i| plan.scenario.schemes[i].name.clone())
+                .collect(),
+        }
     }
-    let mut writer = EpisodeWriter::create(&plan.out.join(report::EPISODES_CSV))?;
-    writer.write_all(&records)?;
-    let order: Vec<String> = plan
-        .schemes
-        .iter()
-        .map(|&i| plan.scenario.schemes[i].name.clone())
-        .collect();
-    report::write_reports(
-        &plan.out,
-        &plan.scenario.name,
-        &plan.scenario.metric,
-        plan.episodes,
-        &records,
-        &wall,
-        &paper_figures(plan),
-        &order,
-    )
+
+    /// Writes `episodes.csv` and the reports of [`report::write_reports`] into `dir`, from
+    /// every job's records in report order and the wall time per scheme (s).
+    pub fn write(
+        &self,
+        dir: &Path,
+        records: &[EpisodeRecord],
+        wall: &BTreeMap<String, f64>,
+    ) -> anyhow::Result<Summary> {
+        let mut writer = EpisodeWriter::create(&dir.join(report::EPISODES_CSV))?;
+        writer.write_all(records)?;
+        report::write_reports(
+            dir,
+            &self.scenario,
+            &self.metric,
+            self.episodes,
+            records,
+            wall,
+            &self.paper,
+            &self.schemes,
+        )
+    }
 }
 
 /// A finished job's records from disk (on `--resume`), or the job run now.
@@ -232,6 +304,7 @@ fn run_or_reuse(
             return Ok(JobOutcome {
                 records,
                 wall_s: 0.0,
+                reused: true,
             });
         }
     }
@@ -270,7 +343,7 @@ struct Bars {
 }
 
 impl Bars {
-    fn new(plan: &Plan) -> Bars {
+    fn new(plan: &Plan, jobs: &[Job]) -> Bars {
         let target = if plan.progress {
             ProgressDrawTarget::stderr()
         } else {
@@ -286,7 +359,8 @@ impl Bars {
             .schemes
             .iter()
             .map(|&i| {
-                let bar = multi.add(ProgressBar::new((plan.runs * plan.episodes) as u64));
+                let runs = jobs.iter().filter(|j| j.scheme == i).count();
+                let bar = multi.add(ProgressBar::new((runs * plan.episodes) as u64));
                 bar.set_style(style.clone());
                 bar.set_prefix(plan.scenario.schemes[i].name.clone());
                 (i, bar)
