@@ -118,6 +118,23 @@ impl Scratch {
     }
 }
 
+impl Scratch {
+    /// Runs `naodrl ARGS` here, expecting it to fail, and returns its stderr.
+    pub fn run_err(&self, args: &[&str]) -> String {
+        let out = self
+            .naodrl()
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("starting {}: {e}", naodrl_bin().display()));
+        assert!(
+            !out.status.success(),
+            "naodrl {} succeeded, but should have failed",
+            args.join(" ")
+        );
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    }
+}
+
 impl Default for Scratch {
     fn default() -> Self {
         Scratch::new()

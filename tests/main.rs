@@ -8,10 +8,14 @@
 //! - `simulate`: `naodrl simulate` on the fmi2 fixture: off-grid stop, discard, String outputs.
 //! - `resume`: a killed `naodrl run` resumed from its checkpoints ends as the unbroken run;
 //!   a resume with another plan is refused.
+//! - `shards`: `naodrl run --shard K/N` then `naodrl merge` writes the one-process run's files,
+//!   for a scenario and an ablation; missing, doubled, foreign and unfinished shards are
+//!   refused, naming the job, and nothing is written.
 
 mod import;
 mod reference;
 mod resume;
 mod runner;
+mod shards;
 mod simulate;
 mod states;
