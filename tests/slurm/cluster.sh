@@ -1,9 +1,9 @@
 # A single-node Slurm cluster on localhost, for tests: sourced, not run. `cluster_start DIR`
 # writes a munge key and a slurm.conf under DIR, starts munged, slurmctld and slurmd in the
 # foreground as children of this shell (their pids in CLUSTER_PIDS) and waits until the node is
-# idle; `cluster_stop` stops every daemon it started. Nothing outside DIR is touched: the
-# daemons use their own socket, ports, state and spool directories, and the clients find them
-# through SLURM_CONF. Debian's slurm-wlm 22.05 and munge (scripts/setup-system installs them).
+# idle; `cluster_stop` cancels what is still queued or running, then stops every daemon it
+# started. Nothing outside DIR is touched: the daemons use their own socket, ports, state and
+# spool directories, and the clients find them through SLURM_CONF. Debian's slurm-wlm 22.05 and munge (scripts/setup-system installs them).
 #
 # Why these settings: a container or CI machine has no systemd and no delegated cgroup tree,
 # so process tracking is by /proc (proctrack/linuxproc), there is no task binding or
@@ -30,7 +30,8 @@ cluster_start() {
   chmod 400 "$dir/munge/munge.key"
   munged --foreground --force --socket="$dir/munge/munge.socket" \
     --key-file="$dir/munge/munge.key" --pid-file="$dir/munge/munged.pid" \
-    --log-file="$dir/log/munged.log" --seed-file="$dir/munge/munged.seed" &
+    --log-file="$dir/log/munged.log" --seed-file="$dir/munge/munged.seed" \
+    >"$dir/log/munged.stderr" 2>&1 &
   CLUSTER_PIDS+=($!)
   cat > "$dir/slurm.conf" <<CONF
 ClusterName=naodrl-test
@@ -38,7 +39,7 @@ SlurmctldHost=$node(127.0.0.1)
 SlurmctldPort=$ctld_port
 SlurmdPort=$slurmd_port
 SlurmUser=$(id -un)
-SlurmdUser=root
+SlurmdUser=$(id -un)
 AuthType=auth/munge
 AuthInfo=socket=$dir/munge/munge.socket
 CredType=cred/munge
@@ -62,9 +63,9 @@ PartitionName=debug Nodes=$node Default=YES MaxTime=INFINITE State=UP
 CONF
   export SLURM_CONF=$dir/slurm.conf
   # The daemons must not inherit a surrounding job's or allocation's variables.
-  env -u SLURM_JOB_ID slurmctld -D -i -f "$SLURM_CONF" &
+  env -u SLURM_JOB_ID slurmctld -D -i -f "$SLURM_CONF" >"$dir/log/slurmctld.stderr" 2>&1 &
   CLUSTER_PIDS+=($!)
-  env -u SLURM_JOB_ID slurmd -D -N "$node" -f "$SLURM_CONF" &
+  env -u SLURM_JOB_ID slurmd -D -N "$node" -f "$SLURM_CONF" >"$dir/log/slurmd.stderr" 2>&1 &
   CLUSTER_PIDS+=($!)
   local waited=0
   until sinfo -h -N -o '%T' 2>/dev/null | grep -qx idle; do
@@ -79,7 +80,14 @@ CONF
 }
 
 cluster_stop() {
-  local pid
+  local pid waited=0
+  # Jobs first, so no job step outlives the daemons.
+  if [ ${#CLUSTER_PIDS[@]} -gt 0 ] && scancel --user="$(id -un)" 2>/dev/null; then
+    while [ -n "$(squeue -h -o %i 2>/dev/null)" ] && [ $waited -lt 20 ]; do
+      sleep 0.5
+      waited=$((waited + 1))
+    done
+  fi
   for pid in "${CLUSTER_PIDS[@]}"; do
     kill "$pid" 2>/dev/null || true
   done

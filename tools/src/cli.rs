@@ -375,4 +375,19 @@ pub struct TuneArgs {
     /// Where to write the tuned scenario.
     #[arg(long)]
     pub out: PathBuf,
+    /// Where the candidates run: here, or as shards through srun on the Slurm allocation
+    /// the tune runs in (auto: srun when SLURM_JOB_ID is set).
+    #[arg(long, value_enum, default_value_t = LauncherChoice::Auto)]
+    pub launcher: LauncherChoice,
+}
+
+/// `naodrl tune --launcher`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LauncherChoice {
+    /// srun inside a Slurm allocation (SLURM_JOB_ID set), else here.
+    Auto,
+    /// Here, on this machine's cores.
+    Local,
+    /// srun: each candidate's runs as shards on the allocation's tasks.
+    Srun,
 }

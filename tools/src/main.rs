@@ -20,7 +20,7 @@ fn main() -> anyhow::Result<()> {
             }
             None => naodrl::runner::run_command(&args).map(|_| ()),
         },
-        Command::Merge(args) => naodrl::sweep::merge(&args.shards, &args.out).map(|_| ()),
+        Command::Merge(args) => naodrl::sweep::merge_command(&args.shards, &args.out).map(|_| ()),
         Command::Slurm(args) => {
             for path in naodrl::slurm::write_scripts(&args)? {
                 println!("{}", path.display());

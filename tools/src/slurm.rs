@@ -120,17 +120,20 @@ pub fn write_scripts(args: &SlurmArgs) -> anyhow::Result<Vec<PathBuf>> {
     let name = args
         .scenario
         .file_stem()
-        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned())
+        .replace(
+            |c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '_',
+            "_",
+        );
     let q = |p: &Path| quote(&p.to_string_lossy());
     let flags: Vec<String> = plan_flags(args).iter().map(|f| quote(f)).collect();
     let flags = flags.join(" ");
     let throttle = args.max_parallel.map_or(String::new(), |m| format!("%{m}"));
     let mut sweep = format!(
         "#!/bin/bash\n# Written by `naodrl slurm`: {jobs} jobs of {} in {n} shards, one per array \
-         task.\n#SBATCH --job-name={}\n#SBATCH --array=0-{}{throttle}\n#SBATCH --cpus-per-task={}\n\
+         task.\n#SBATCH --job-name=naodrl-{name}\n#SBATCH --array=0-{}{throttle}\n#SBATCH --cpus-per-task={}\n\
          #SBATCH --output={}\n",
         args.scenario.display(),
-        format!("naodrl-{name}"),
         n - 1,
         args.cpus_per_task,
         out.join("logs/shard-%a.out").display(),
@@ -151,10 +154,9 @@ pub fn write_scripts(args: &SlurmArgs) -> anyhow::Result<Vec<PathBuf>> {
         .collect();
     let merge = format!(
         "#!/bin/bash\n# Written by `naodrl slurm`: merges the {n} shards of {} once all succeeded.\n\
-         #SBATCH --job-name={}\n#SBATCH --cpus-per-task=1\n#SBATCH --output={}\n{}\
+         #SBATCH --job-name=naodrl-{name}-merge\n#SBATCH --cpus-per-task=1\n#SBATCH --output={}\n{}\
          set -euo pipefail\nexec {} merge \\\n  {} \\\n  --out {}\n",
         args.scenario.display(),
-        format!("naodrl-{name}-merge"),
         out.join("logs/merge.out").display(),
         common_options(args, &cwd),
         q(&bin),
@@ -190,6 +192,58 @@ fn make_executable(path: &Path) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser as _;
+
+    fn args(extra: &[&str]) -> SlurmArgs {
+        let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/kicking-2d.toml");
+        let mut argv = vec!["naodrl", "slurm", scenario, "--runs", "2"];
+        argv.extend_from_slice(extra);
+        match crate::cli::Cli::try_parse_from(argv).unwrap().command {
+            crate::cli::Command::Slurm(a) => a,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_scripts_run_an_array_of_shards_then_the_merge() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("sweep");
+        let o = out.to_str().unwrap();
+        let a = args(&[
+            "--shards",
+            "7",
+            "--out",
+            o,
+            "--partition",
+            "short",
+            "--max-parallel",
+            "3",
+            "--sbatch=--qos=low",
+            "--episodes",
+            "50",
+        ]);
+        let paths = write_scripts(&a).unwrap();
+        let read = |k: usize| std::fs::read_to_string(&paths[k]).unwrap();
+        let (sweep, merge, submit) = (read(0), read(1), read(2));
+        assert!(sweep.contains("#SBATCH --array=0-6%3\n"), "{sweep}");
+        assert!(sweep.contains("#SBATCH --partition=short\n#SBATCH --qos=low\n"));
+        assert!(sweep.contains("--runs 2 --episodes 50 --jobs \"${SLURM_CPUS_PER_TASK:-1}\""));
+        assert!(
+            sweep.contains(&format!(
+                "--shard \"$SLURM_ARRAY_TASK_ID/7\" --out {o}/shards/\"$SLURM_ARRAY_TASK_ID\""
+            )),
+            "{sweep}"
+        );
+        for k in 0..7 {
+            assert!(merge.contains(&format!("{o}/shards/{k} ")), "{merge}");
+        }
+        assert!(merge.contains(&format!("--out {o}/merged")), "{merge}");
+        assert!(submit.contains("sbatch --parsable --dependency=afterok:\"$array\" merge.sbatch"));
+        // 7 schemes x 2 runs: 14 jobs, so 15 shards are refused, and so is 0.
+        let e = write_scripts(&args(&["--shards", "15", "--out", o])).unwrap_err();
+        assert!(format!("{e:#}").contains("only 14 jobs"), "{e:#}");
+        assert!(write_scripts(&args(&["--shards", "0", "--out", o])).is_err());
+    }
 
     #[test]
     fn quoting_keeps_plain_words_and_escapes_the_rest() {

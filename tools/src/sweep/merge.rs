@@ -28,8 +28,24 @@ struct Found {
     wall_s: f64,
 }
 
-/// Merges the shard directories `dirs` into `out` and returns each part's summary.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Vec<Summary>> {
+/// What a merge wrote.
+#[derive(Debug, Clone)]
+pub struct Merged {
+    /// Each part's summary, in plan order.
+    pub summaries: Vec<Summary>,
+    /// The tables a one-process run prints: its summary, or an ablation's `ablation.md`.
+    pub tables: String,
+}
+
+/// `naodrl merge`: merges, then prints the tables as `naodrl run` does.
+pub fn merge_command(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Merged> {
+    let merged = merge(dirs, out)?;
+    eprintln!("{}", merged.tables);
+    Ok(merged)
+}
+
+/// Merges the shard directories `dirs` into `out`.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Merged> {
     let manifests = dirs
         .iter()
         .map(|d| ShardManifest::read(d))
@@ -221,9 +237,10 @@ fn check_out(out: &Path, dirs: &[PathBuf], plan: &SweepPlan) -> Result<(), Sweep
 }
 
 /// Writes every part's run directory and, for an ablation, its tables.
-fn write(out: &Path, plan: &SweepPlan, found: Vec<Found>) -> anyhow::Result<Vec<Summary>> {
+fn write(out: &Path, plan: &SweepPlan, found: Vec<Found>) -> anyhow::Result<Merged> {
     let mut found = found.into_iter();
     let mut summaries = Vec::new();
+    let mut tables = String::new();
     let mut rows = Vec::new();
     for part in &plan.parts {
         let dir = out.join(&part.dir);
@@ -252,17 +269,14 @@ fn write(out: &Path, plan: &SweepPlan, found: Vec<Found>) -> anyhow::Result<Vec<
             let name = part.variant.as_deref().unwrap_or(&part.dir);
             rows.extend(ablation::rows_of(name, &summary, a.compare_with.as_deref()));
         } else {
-            eprintln!("{}", report::summary_markdown(&summary, &part.report.paper));
+            tables.push_str(&report::summary_markdown(&summary, &part.report.paper));
         }
         summaries.push(summary);
     }
     if let Some(a) = &plan.ablation {
-        eprintln!(
-            "{}",
-            ablation::write_tables(out, &rows, Path::new(&a.file))?
-        );
+        tables = ablation::write_tables(out, &rows, Path::new(&a.file))?;
     }
-    Ok(summaries)
+    Ok(Merged { summaries, tables })
 }
 
 fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {

@@ -30,7 +30,7 @@ use crate::runner::{self, Job, Plan, ReportSpec};
 use crate::scenario::Scenario;
 
 pub use manifest::{AblationPlan, PartPlan, ShardJob, ShardManifest, SweepPlan, SHARD_FILE};
-pub use merge::merge;
+pub use merge::{merge, merge_command, Merged};
 
 /// What a sweep refuses: a bad `--shard`, shards that do not make one run, a corrupt shard.
 #[derive(Debug, thiserror::Error)]
