@@ -53,25 +53,29 @@ fn merge(s: &Scratch, dirs: &[String], out: &str) {
 }
 
 /// The wall times of `summary.json` and `summary.md`, which measure the machine, replaced by
-/// `W`; every other byte kept.
+/// `W`; every other byte kept. In `summary.md` they are the last column of the first table
+/// (the end-cause table after it is left alone).
 fn without_wall_times(name: &str, bytes: Vec<u8>) -> Vec<u8> {
     let text = String::from_utf8(bytes).expect("a text report");
+    let mut first_table = true;
     let lines: Vec<String> = text
         .split('\n')
-        .map(|l| match name {
-            "summary.json" if l.trim_start().starts_with("\"wall_s\":") => {
-                format!("{}W", &l[..l.find(':').expect("a colon") + 2])
-            }
-            "summary.md" if l.starts_with("| ") && l.ends_with(" |") => {
-                let cut = l[..l.len() - 2].rfind("| ").expect("cells");
-                let last = &l[cut + 2..l.len() - 2];
-                if last.parse::<f64>().is_ok() {
-                    format!("{}| W |", &l[..cut])
-                } else {
-                    l.to_owned()
+        .map(|l| {
+            first_table &= !l.starts_with("End causes");
+            match name {
+                "summary.json" if l.trim_start().starts_with("\"wall_s\":") => {
+                    format!("{}W", &l[..l.find(':').expect("a colon") + 2])
                 }
+                "summary.md" if first_table && l.starts_with("| ") && l.ends_with(" |") => {
+                    let cut = l[..l.len() - 2].rfind("| ").expect("cells");
+                    if l[cut + 2..l.len() - 2].parse::<f64>().is_ok() {
+                        format!("{}| W |", &l[..cut])
+                    } else {
+                        l.to_owned()
+                    }
+                }
+                _ => l.to_owned(),
             }
-            _ => l.to_owned(),
         })
         .collect();
     lines.join("\n").into_bytes()

@@ -69,7 +69,8 @@ done
 for d in runs policies; do
   diff -r "$scratch/local/$d" "$merged/$d"
 done
-no_wall() { sed -E -e 's/("wall_s": ).*/\1W/' -e 's/\| [0-9.]+ \|$/| W |/' "$1"; }
+# The wall times: summary.json's wall_s, and the last column of summary.md's first table.
+no_wall() { sed -E -e 's/("wall_s": ).*/\1W/' -e '1,/^End causes/s/\| [0-9.]+ \|$/| W |/' "$1"; }
 for f in summary.json summary.md; do
   cmp <(no_wall "$scratch/local/$f") <(no_wall "$merged/$f")
 done
