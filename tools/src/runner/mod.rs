@@ -12,6 +12,10 @@
 //!   differs;
 //! - `episodes.csv`, `curves.csv`, `summary.json`, `summary.md`, `learning-curves.png`.
 //!
+//! [`run`] is three steps: [`prepare`] the directory, [`execute`] the jobs, and
+//! [`ReportSpec::write`] the reports. A shard ([`crate::sweep`]) takes the first two for its
+//! share of the jobs, and `naodrl merge` the third, so both write what `run` writes.
+//!
 //! Seeds: run k of every scheme sees the same plant seed (common random numbers make the
 //! comparison between schemes sharper); the controller's seed depends on the run only.
 
