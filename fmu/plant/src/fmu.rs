@@ -10,6 +10,8 @@ use fmi2::{
 
 use crate::clock::WalkClock;
 use crate::{DribblingParams, KickingParams, MountainCarParams, Readings};
+#[cfg(test)]
+use crate::{GoalTest, PerceptionNoise, PushHeading, RollOut, RollSpeed};
 use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 
 /// Value references of the plant's variables.
@@ -71,12 +73,12 @@ pub mod vr {
     pub const DONE: BooleanRef = BooleanRef(0);
     /// Output: the last finished kicking episode scored.
     pub const GOAL: BooleanRef = BooleanRef(1);
-    /// Parameter: hold the velocity per 0.25 s walk step.
-    pub const HOLD_WALK_STEP: BooleanRef = BooleanRef(2);
-    /// Parameter: B-Human's perception noise.
-    pub const BHUMAN_PERCEPTION: BooleanRef = BooleanRef(3);
-    /// Parameter: one control period of latency.
-    pub const LATENCY: BooleanRef = BooleanRef(4);
+    /// Parameter: hold the velocity per 0.25 s walk step (model, off, on).
+    pub const HOLD_WALK_STEP: IntegerRef = IntegerRef(32);
+    /// Parameter: B-Human's perception noise (model, off, on).
+    pub const BHUMAN_PERCEPTION: IntegerRef = IntegerRef(33);
+    /// Parameter: one control period of latency (model, off, on).
+    pub const LATENCY: IntegerRef = IntegerRef(34);
     /// Output: with `done`, the end is a truncation (the learners bootstrap).
     pub const TRUNCATED: BooleanRef = BooleanRef(5);
 
@@ -141,11 +143,10 @@ fn param(name: &str, h: RealRef, start: f64, unit: &str, description: &str) -> V
         .description(description)
 }
 
-fn flag(name: &str, h: BooleanRef, description: &str) -> Variable {
-    Variable::boolean(name, h.0)
-        .parameter()
-        .start(false)
-        .description(description)
+/// A realism switch: an Enumeration of [`KEEP`] (the configuration's), `off` and `on`, so
+/// that a scenario can turn it either way over a `config` string.
+fn flag(name: &str, h: IntegerRef, description: &str) -> Variable {
+    choice(name, h, "Switch", &["off", "on"], description)
 }
 
 /// The item of a reading Enumeration that keeps the configuration's or the model's choice.
@@ -238,9 +239,17 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
         TaskConfig::MountainCar3d(_) => {}
     }
     let r = &mut config.realism;
-    r.hold_walk_step |= v.boolean(HOLD_WALK_STEP);
-    r.bhuman_perception |= v.boolean(BHUMAN_PERCEPTION);
-    r.latency |= v.boolean(LATENCY);
+    for (flag, h) in [
+        (&mut r.hold_walk_step, HOLD_WALK_STEP),
+        (&mut r.bhuman_perception, BHUMAN_PERCEPTION),
+        (&mut r.latency, LATENCY),
+    ] {
+        match reading(v, h) {
+            "off" => *flag = false,
+            "on" => *flag = true,
+            _ => {}
+        }
+    }
     Ok(config)
 }
 
@@ -487,14 +496,18 @@ impl Model for PlantModel {
             flag(
                 "hold_walk_step",
                 HOLD_WALK_STEP,
-                "hold the velocity per 0.25 s walk step",
+                "hold the velocity per 0.25 s walk step: off, on; model: the config's (off)",
             ),
             flag(
                 "bhuman_perception",
                 BHUMAN_PERCEPTION,
-                "B-Human's bearing and distance noise",
+                "B-Human's bearing and distance noise: off, on; model: the config's (off)",
             ),
-            flag("latency", LATENCY, "one control period of command latency"),
+            flag(
+                "latency",
+                LATENCY,
+                "one control period of command latency: off, on; model: the config's (off)",
+            ),
             param(
                 "goal_half_width",
                 GOAL_HALF_WIDTH,
@@ -698,3 +711,7 @@ impl Model for PlantModel {
         Ok(PlantModel { plant, clock })
     }
 }
+
+#[cfg(test)]
+#[path = "fmu_tests.rs"]
+mod tests;
