@@ -55,15 +55,18 @@ fn dribbling_source_fitness() {
 }
 
 #[test]
-fn on_the_authors_plant_hq_scores_about_a_fifth_and_lq_only_reaches_the_ball() {
+fn on_the_authors_plant_hq_scores_as_in_their_simulator_and_lq_only_reaches_the_ball() {
     let cfg = PlantConfig::kicking(KickModel::Authors2d);
     let hq = run(cfg, 1, 1000, LinearSource::kicking_hq());
     let lq = run(cfg, 1, 1000, LinearSource::kicking_lq());
     let stopped = |m: &EpisodeMetrics| m.end == EndCause::Stopped;
-    // Seed 1: HQ 21.0 % goals, the rest stopped short; LQ pushes every ball and scores none
-    // (the paper: HQ "around 20 %", LQ "tuned only for achieving the ball").
+    // HQ's continuous velocity scores 12 of the authors' 50 noise-free starts in their own
+    // simulator (reference data, `hq-continuous-episodes.csv`: 24 % +- 6 %): our drawn
+    // starts fall within two of its standard errors; every other episode stops short. LQ
+    // pushes every ball and scores none (the paper: "tuned only for achieving the ball").
     let g_hq = rate(&hq, |m| m.goal);
-    assert!((0.15..0.27).contains(&g_hq), "HQ {g_hq}");
+    eprintln!("HQ continuous on authors-2d: {g_hq}");
+    assert!((0.12..0.36).contains(&g_hq), "HQ {g_hq}");
     assert_eq!(rate(&hq, |m| m.goal || stopped(m)), 1.0);
     assert!(rate(&lq, |m| m.goal) < 0.02, "LQ {}", rate(&lq, |m| m.goal));
     assert_eq!(rate(&lq, |m| m.goal || stopped(m)), 1.0);
