@@ -126,11 +126,10 @@ fn every_update_equals_theirs_with_the_step_factor() {
         .map(|r| theirs.get(r, "q_after_vx").abs())
         .fold(0.0, f64::max);
     for (row, ours) in log.iter().enumerate() {
-        let name = ["vx", "vy", "vth"];
-        for m in 0..3 {
-            let ca = theirs.get(row, &format!("ca_{}", name[m]));
+        for (m, name) in ["vx", "vy", "vth"].iter().enumerate() {
+            let ca = theirs.get(row, &format!("ca_{name}"));
             assert!((ours.factor[m] - ca).abs() < 1e-15, "row {row}: factor {m}");
-            let td = theirs.get(row, &format!("td_{}", name[m]));
+            let td = theirs.get(row, &format!("td_{name}"));
             assert!((ours.td[m] - td).abs() <= 1e-9 * top, "row {row}: td {m}");
         }
         for (ours, col) in [
@@ -164,11 +163,11 @@ fn q_at_every_probe_equals_theirs_with_and_without_the_step_factor() {
 }
 
 /// The shipped learner (sparse cores within 3 spacings, traces below 1e-3 dropped) against
-/// their dense update: within 1 % of the largest |Q| (measured: about 0.1 %).
+/// their dense update: within 0.1 % of the largest |Q| (measured: 0.023 %).
 #[test]
-fn sparse_cores_and_the_trace_cutoff_stay_within_one_percent() {
+fn sparse_cores_and_the_trace_cutoff_stay_within_a_thousandth() {
     let (_, ls, f) = run(true, false);
     let (worst, top) = probe_error(&ls, &f, "learner/q-with-ramp.csv");
     eprintln!("sparse: worst |Q - theirs| {worst:e} of |Q| {top}");
-    assert!(worst <= 1e-2 * top, "{worst:e} against |Q| {top}");
+    assert!(worst <= 1e-3 * top, "{worst:e} against |Q| {top}");
 }

@@ -111,7 +111,7 @@ def test_fmpy_runs_the_loop_unpatched_as_the_chosen_scheme(ssp):
     assert len(r) == pytest.approx(STOP_TIME / STEP, abs=1)
 
     # The loop is closed: every row, each input holds the output it is connected to.
-    for name in ["rho", "gamma", "phi", "psi", "reward_x", "done"]:
+    for name in ["rho", "gamma", "phi", "psi", "reward_x", "done", "rolling"]:
         assert np.array_equal(r[f"controller.{name}"], r[f"plant.{name}"]), name
     for name in ["vx", "vy", "vtheta"]:
         assert np.array_equal(r[f"plant.{name}"], r[f"controller.{name}"]), name
@@ -126,10 +126,15 @@ def test_fmpy_runs_the_loop_unpatched_as_the_chosen_scheme(ssp):
     assert np.all(np.diff(r["plant.episode"]) >= 0)
     assert int(np.count_nonzero(r["plant.done"])) == pytest.approx(plant_episodes, abs=1)
 
-    # Learning: one SARSA update per step but the first of each episode, none rejected.
+    # Learning: one SARSA update per step but the first of each episode and the periods of a
+    # kicked ball's roll (the authors' roll-out: an action is chosen, nothing learned), none
+    # rejected.
     updates = r["controller.updates"].astype(int)
+    rolling = int(np.count_nonzero(r["plant.rolling"]))
+    assert rolling > plant_episodes, rolling  # every push rolls for several periods
     assert np.all(np.diff(updates) >= 0)
-    assert updates[-1] >= len(r) - 2 * plant_episodes - 2, (updates[-1], len(r))
+    assert len(r) - rolling - 2 * plant_episodes - 2 <= updates[-1] <= len(r) - rolling, (
+        updates[-1], len(r), rolling)
     assert r["controller.rejected"][-1] == 0
 
     # The scheme's parameters reached the controller: NeASh's beta (the default scheme, Ind,
