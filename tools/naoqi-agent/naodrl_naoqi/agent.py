@@ -1,0 +1,428 @@
+"""The NAOqi agent: `naodrl robot`'s other end on a real NAO.
+
+One loop, polling every `--poll` s (10 ms), owns every NAOqi call:
+- commands from zenoh go through the gate (`gate.py`, the link's rules); a live command
+  is sent as `ALMotion.moveToward` normalised by the robot's maxima (`speeds.py`) each time
+  it changes; no live command (expired, timed out after `--timeout`, none yet), the bridge's
+  token gone, a fall or a chest-button press -> `stopMove()` at the next poll;
+- every control period (`--period`, 0.2 s; the step waits for a fresh ball detection up to
+  half a period more, so that the command answers the newest image) it reads odometry and the
+  ball and publishes `robot_state_t`;
+- NAOqi lost -> the walk is considered stopped, nothing is published (the bridge's watchdog
+  sees the silence), and the agent reconnects with doubling back-off (`--reconnect-max`),
+  saying so on stderr; the next episode starts afresh after it;
+- SIGINT/SIGTERM -> stopMove and rest(), then exit 0.
+"""
+
+import argparse
+import json
+import math
+import random
+import signal
+import sys
+import time
+from pathlib import Path
+
+from . import geometry, naoqi, speeds
+from .gate import CommandGate
+from .link import Link, open_session, robot_state_t, walk_command_t
+
+WHO = "naodrl-naoqi-agent"
+INT32_MAX = 2**31 - 1
+
+
+def log(msg):
+    print(f"{WHO}: {msg}", file=sys.stderr, flush=True)
+
+
+def mono_us():
+    return time.monotonic_ns() // 1000
+
+
+def triple(text):
+    """'A,B,C' -> three finite floats (argparse type)."""
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C") from None
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected three finite numbers A,B,C")
+    return v
+
+
+def pair(text):
+    v = triple(text + ",0") if text.count(",") == 1 else None
+    if v is None:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected two numbers X,Y")
+    return v[:2]
+
+
+def positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return v
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="python -m naodrl_naoqi.agent", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    a = p.add_argument
+    a("--url", default="tcp://nao.local:9559", help="NAOqi's URL")
+    a("--robot", required=True, help="robot id: the keys naodrl/robot/<id>/...")
+    a("--start-pose", type=triple, default=(-1500.0, 0.0, 0.0), metavar="X,Y,TH",
+      help="where the robot stands at each episode's start, field frame (mm, mm, deg); "
+           "ALMemory NaoDrl/StartPose [n, x, y, th], when written, overrides it")
+    a("--target", type=pair, default=(4500.0, 0.0), metavar="X,Y",
+      help="the target in the field frame, mm (kicking: the opponent goal's centre)")
+    a("--ball-source", choices=("naoqi", "zenoh"), default="naoqi",
+      help="naoqi: ALRedBallDetection via ALMemory redBallDetected; zenoh: --ball-key")
+    a("--ball-key", default=None, help="zenoh key of JSON {x, y (mm), frame: robot|field}")
+    a("--ball-max-age", type=positive, default=0.5, help="ball_seen false past this age, s")
+    a("--ball-radius", type=positive, default=0.05, help="ball radius, m")
+    a("--period", type=positive, default=0.2, help="control period, s")
+    a("--timeout", type=positive, default=0.5,
+      help="stop when no valid command came for this long, s (robot-sim's --timeout)")
+    a("--poll", type=positive, default=0.01, help="loop period, s")
+    a("--max-speed", type=triple, default=None, metavar="VX,VY,VTH",
+      help="speeds at moveToward 1.0 (mm/s, mm/s, deg/s) instead of getMoveConfig('Max')")
+    a("--step-period", type=positive, default=speeds.STEP_PERIOD_S,
+      help="duration of one step at MaxStepFrequency, s")
+    a("--posture-speed", type=positive, default=0.5, help="goToPosture's speed fraction")
+    a("--reconnect-max", type=positive, default=2.0, help="longest reconnect back-off, s")
+    a("--no-rest", action="store_true", help="do not call rest() on exit")
+    a("--endpoint", default=None, help="zenoh loopback meeting endpoint (tcp/127.0.0.1:7447)")
+    a("--zenoh-config", default=None, help="zenoh JSON5 configuration file")
+    a("--duration", type=positive, default=None, help="stop after this many seconds")
+    a("--stats", default=None, help="write the counters as JSON here on exit")
+    return p
+
+
+class Agent:
+    """The loop's state; `run()` until a signal or `--duration`."""
+
+    def __init__(self, args, link):
+        self.a = args
+        self.link = link
+        self.gate = CommandGate(args.timeout)
+        self.session = 0
+        while self.session == 0:
+            self.session = random.getrandbits(63) * random.choice((1, -1))
+        self.seq = 0
+        self.episode = 0
+        self.sent_in_episode = 0
+        self.robot = None
+        self.next_connect = 0.0
+        self.backoff = 0.1
+        self.vmax = None
+        self.moving = None  # last moveToward (x, y, theta), None when stopped
+        self.halt = None  # None, "fallen" or "chest"
+        self.start = None  # (n or None, field pose mm/rad)
+        self.odom0 = None
+        self.ball = None  # (x, y mm field, receipt us)
+        self.ball_stamp = None
+        self.fresh_ball = False
+        self.last_step = 0
+        self.prev_fall = None
+        self.prev_chest = 0.0
+        self.bridge_up = False
+        self.stop_flag = False
+        self.c = {k: 0 for k in ("states", "move_toward", "stop_move", "naoqi_connects",
+                                 "naoqi_lost", "falls", "chest_presses", "episodes_ended",
+                                 "bridge_gone", "ball_msgs_bad", "cmd_malformed")}
+
+    # ------------------------------------------------------------ NAOqi connection
+    def connect(self):
+        now = time.monotonic()
+        if now < self.next_connect:
+            return
+        try:
+            r = naoqi.Robot(self.a.url)
+            r.wake_and_stand(self.a.posture_speed)
+            if self.a.max_speed:
+                self.vmax = self.a.max_speed
+            else:
+                self.vmax = speeds.max_speeds(r.move_config_max(), self.a.step_period)
+            if self.a.ball_source == "naoqi":
+                r.start_ball_detection(WHO)
+            self.robot = r
+        except (naoqi.NaoqiLost, ValueError) as e:
+            self.next_connect = now + self.backoff
+            log(f"NAOqi at {self.a.url} not reached ({e}); retrying in {self.backoff:.1f} s")
+            self.backoff = min(self.backoff * 2, self.a.reconnect_max)
+            return
+        self.c["naoqi_connects"] += 1
+        self.backoff = 0.1
+        self.moving = None
+        self.halt = None
+        self.prev_fall = None
+        self.ball = None
+        self.ball_stamp = None
+        log(f"NAOqi up at {self.a.url}: awake, StandInit; moveToward 1.0 = "
+            f"{self.vmax[0]:.0f} mm/s, {self.vmax[1]:.0f} mm/s, {self.vmax[2]:.0f} deg/s")
+        self.new_episode(self.robot.poll().get(naoqi.START_KEY), ended=self.sent_in_episode > 0)
+
+    def lost(self, e):
+        self.c["naoqi_lost"] += 1
+        log(f"NAOqi lost ({e}); the walk is stopped for us, reconnecting")
+        if self.robot:
+            self.robot.close()
+        self.robot = None
+        self.moving = None
+        self.next_connect = time.monotonic() + self.backoff
+
+    # ------------------------------------------------------------ walking
+    def stop_walk(self, why):
+        if self.moving is not None:
+            self.robot.stop_move()
+            self.c["stop_move"] += 1
+            self.moving = None
+            log(f"stopMove ({why})")
+
+    def apply(self, now):
+        v = self.gate.velocity(now)
+        if v is None or self.halt or not self.bridge_up:
+            why = ("halted: " + self.halt) if self.halt else (
+                "bridge gone" if not self.bridge_up else self.gate.state(now))
+            self.stop_walk(why)
+            return
+        x = speeds.normalise(v, self.vmax)
+        if x != self.moving:
+            self.robot.move_toward(*x)
+            self.c["move_toward"] += 1
+            self.moving = x
+
+    # ------------------------------------------------------------ episodes
+    def new_episode(self, start_value, ended):
+        """The robot stands where an episode starts: re-zero the odometry there. If the
+        episode under way had states, a done state closes it first."""
+        if ended:
+            self.publish(done=True)
+            self.episode += 1
+            self.c["episodes_ended"] += 1
+        self.sent_in_episode = 0
+        parsed = naoqi.parse_start(start_value) if start_value is not None else None
+        if parsed:
+            self.start = parsed
+        else:
+            x, y, th = self.a.start_pose
+            self.start = (None, (x, y, math.radians(th)))
+        self.odom0 = self.robot.odometry()
+        self.gate.forget_command()
+        self.ball = None
+
+    def pose(self):
+        """The robot's field pose (mm, mm, rad) from odometry since the episode's start."""
+        o = self.robot.odometry()
+        mm = lambda p: (1000.0 * p[0], 1000.0 * p[1], p[2])  # noqa: E731
+        return geometry.field_pose(self.start[1], mm(self.odom0), mm(o))
+
+    # ------------------------------------------------------------ sensing
+    def poll_naoqi(self, now):
+        v = self.robot.poll()
+        fall = v.get(naoqi.FALL_KEY)
+        fallen = bool(fall) and fall != self.prev_fall and self.prev_fall is not None
+        self.prev_fall = fall
+        if fallen and self.halt != "fallen":
+            self.c["falls"] += 1
+            self.halt = "fallen"
+            self.stop_walk("robotHasFallen")
+            self.publish(done=True)
+            self.episode += 1
+            self.c["episodes_ended"] += 1
+            self.sent_in_episode = 0
+        try:
+            chest = float(v.get(naoqi.CHEST_KEY) or 0.0)
+        except (TypeError, ValueError):
+            chest = 0.0
+        if chest > 0.5 >= self.prev_chest and self.halt is None:
+            self.c["chest_presses"] += 1
+            self.halt = "chest"
+            self.stop_walk("chest button")
+            self.publish(done=True)
+            self.episode += 1
+            self.c["episodes_ended"] += 1
+            self.sent_in_episode = 0
+        if self.halt == "chest" and chest <= 0.5:
+            self.halt = None
+            self.new_episode(v.get(naoqi.START_KEY), ended=False)
+        self.prev_chest = chest
+        if self.halt == "fallen":
+            self.recover()
+            return
+        sv = v.get(naoqi.START_KEY)
+        sp = naoqi.parse_start(sv) if sv is not None else None
+        if sp and self.start and sp[0] != self.start[0]:
+            self.stop_walk("a new episode was placed")
+            self.new_episode(sv, ended=self.sent_in_episode > 0)
+        if self.a.ball_source == "naoqi":
+            ball = naoqi.parse_ball(v.get(naoqi.BALL_KEY))
+            if ball and ball[0] != self.ball_stamp:
+                self.ball_stamp = ball[0]
+                rel = geometry.ball_on_ground(ball[1], ball[2], ball[3], self.a.ball_radius)
+                if rel is not None:
+                    self.see_ball((1000.0 * rel[0], 1000.0 * rel[1]), "robot", now)
+
+    def see_ball(self, p, frame, now):
+        pose = self.pose()
+        self.ball = (geometry.transform_point(pose, p) if frame == "robot" else p, now)
+        self.fresh_ball = True
+
+    def recover(self):
+        """After a fall: get up (goToPosture from lying is NAO's stand-up), then a new
+        episode from the start pose."""
+        self.robot.wake_and_stand(self.a.posture_speed)
+        if self.robot.posture_family() == "Standing":
+            log("standing again after the fall")
+            self.halt = None
+            self.prev_fall = self.robot.poll().get(naoqi.FALL_KEY)
+            self.new_episode(self.robot.poll().get(naoqi.START_KEY), ended=False)
+
+    def on_ball_msg(self, payload, now):
+        try:
+            m = json.loads(payload)
+            x, y = float(m["x"]), float(m["y"])
+            frame = m.get("frame", "robot")
+            if frame not in ("robot", "field") or not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError(frame)
+        except (ValueError, KeyError, TypeError):
+            self.c["ball_msgs_bad"] += 1
+            return
+        if self.robot is not None and self.halt is None:
+            self.see_ball((x, y), frame, now)
+
+    # ------------------------------------------------------------ the state
+    def publish(self, done=False):
+        if self.robot is None:
+            return
+        now = mono_us()
+        pose = self.pose()
+        seen = self.ball is not None and now - self.ball[1] <= self.a.ball_max_age * 1e6
+        rho = gamma = phi = psi = 0.0
+        age = 0
+        if seen:
+            rho, gamma, phi, psi = geometry.observation(pose, self.ball[0], self.a.target)
+            age = min(now - self.ball[1], INT32_MAX)
+        vel = self.robot.velocity()
+        self.seq += 1
+        m = robot_state_t()
+        m.utime = time.time_ns() // 1000
+        m.seq, m.session, m.age_us = self.seq, self.session, int(age)
+        m.robot_id = self.a.robot
+        m.rho, m.gamma, m.phi, m.psi, m.ball_seen = rho, gamma, phi, psi, bool(seen)
+        m.odometry = [pose[0], pose[1], geometry.wrap_deg(math.degrees(pose[2]))]
+        m.velocity = [1000.0 * vel[0], 1000.0 * vel[1], math.degrees(vel[2])]
+        m.episode, m.done = self.episode, bool(done)
+        # The task's reward is the bridge's business (README "On a real NAO").
+        m.reward = [0.0, 0.0, 0.0]
+        self.link.publish(m)
+        self.c["states"] += 1
+        self.sent_in_episode += 1
+
+    # ------------------------------------------------------------ the loop
+    def drain(self):
+        while True:
+            try:
+                kind, payload, rx = self.link.inbox.get_nowait()
+            except Exception:  # noqa: BLE001  (queue.Empty)
+                return
+            if kind == "cmd":
+                try:
+                    cmd = walk_command_t.decode(payload)
+                except Exception:  # noqa: BLE001  (lcm-gen raises ValueError, struct.error)
+                    self.gate.on_malformed()
+                    self.c["cmd_malformed"] += 1
+                    continue
+                self.gate.on_command(cmd, rx)
+            elif kind == "bridge_up":
+                self.bridge_up = True
+                self.gate.on_bridge_appeared()
+            elif kind == "bridge_gone":
+                self.bridge_up = False
+                self.c["bridge_gone"] += 1
+                log("the bridge's token went away")
+            elif kind == "ball":
+                self.on_ball_msg(payload, rx)
+
+    def tick(self):
+        self.drain()
+        if self.robot is None:
+            self.connect()
+            return
+        try:
+            now = mono_us()
+            self.poll_naoqi(now)
+            self.apply(now)
+            if self.halt is None:
+                since = now - self.last_step
+                period = self.a.period * 1e6
+                if since >= period and (self.fresh_ball or since >= 1.5 * period):
+                    self.last_step = now
+                    self.fresh_ball = False
+                    self.publish()
+        except naoqi.NaoqiLost as e:
+            self.lost(e)
+
+    def run(self, duration):
+        end = None if duration is None else time.monotonic() + duration
+        while not self.stop_flag and (end is None or time.monotonic() < end):
+            t0 = time.monotonic()
+            self.tick()
+            time.sleep(max(0.0, self.a.poll - (time.monotonic() - t0)))
+
+    def shutdown(self):
+        """stopMove and rest(), whatever state NAOqi is in: errors are logged, not raised."""
+        if self.robot is None:
+            return
+        for what, fn in (("stopMove", self.robot.stop_move),
+                         ("unsubscribe", lambda: self.robot.stop_ball_detection(WHO)),
+                         ("rest", None if self.a.no_rest else self.robot.rest)):
+            if fn is None:
+                continue
+            try:
+                fn()
+            except naoqi.NaoqiLost as e:
+                log(f"{what} at exit failed: {e}")
+        self.robot.close()
+
+    def stats(self):
+        return {"robot": self.a.robot, "session": self.session, "episode": self.episode,
+                "seq": self.seq, "counters": self.c, "gate": self.gate.stats}
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    if args.ball_source == "zenoh" and not args.ball_key:
+        parser().error("--ball-source zenoh needs --ball-key")
+    try:
+        session = open_session(args.endpoint, args.zenoh_config)
+        link = Link(session, args.robot, args.ball_key if args.ball_source == "zenoh" else None)
+    except (ValueError, OSError, Exception) as e:  # noqa: BLE001  (zenoh.ZError too)
+        log(f"cannot open the zenoh link: {e}")
+        return 2
+    agent = Agent(args, link)
+
+    def on_signal(signum, _frame):
+        agent.stop_flag = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    log(f"robot {args.robot}: state on {link.keys['state']}, commands on {link.keys['cmd']}, "
+        f"NAOqi at {args.url}")
+    try:
+        agent.run(args.duration)
+    finally:
+        agent.shutdown()
+        if args.stats:
+            Path(args.stats).write_text(json.dumps(agent.stats(), indent=1) + "\n")
+        link.close()
+        session.close()
+        log("stopped: " + json.dumps(agent.c))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
