@@ -46,7 +46,7 @@ def triple(text):
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C") from None
     if len(v) != 3 or not all(math.isfinite(x) for x in v):
-        raise argparse.ArgumentTypeError(f"{text!r}: expected three finite numbers A,B,C")
+        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C, all finite")
     return v
 
 

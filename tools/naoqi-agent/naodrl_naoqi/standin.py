@@ -279,7 +279,8 @@ class NaodrlStandIn:
             return time.monotonic()
 
     @qi.bind(qi.String)
-    def stats(self):
+    def report(self):
+        """The episodes and motion calls as JSON (not `stats`: every qi object has one)."""
         with self.w.lock:
             return json.dumps(self.w.stats())
 
