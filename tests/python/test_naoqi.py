@@ -30,7 +30,7 @@ from naodrl_naoqi import geometry, speeds  # noqa: E402
 from naodrl_naoqi.link import walk_command_t  # noqa: E402
 
 EPISODES = 60  # per robot in the goal-rate comparison
-SPEED = 5.0  # stand-in periods per 0.2 s of wall clock in that comparison
+SPEED = 10.0  # stand-in periods per 0.2 s of wall clock in that comparison
 
 
 def free_port():
@@ -144,7 +144,7 @@ class Rig:
 
     def close(self):
         for p in self.procs:
-            stop(p, signal.SIGKILL)
+            stop(p)
         if self.qs:
             self.qs.close()
         self.z.close()
@@ -290,7 +290,9 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
     result = {"episodes": EPISODES, "standin": [ps, ses], "robot_sim": [pr, ser],
               "diff": ps - pr, "se_diff": se, "standin_wall_s": wall,
               "standin_mean_steps": sum(n for _, _, n in log) / EPISODES,
-              "robot_sim_mean_steps": sum(e["steps"] for e in s["episode_log"]) / EPISODES}
+              "robot_sim_mean_steps": sum(e["steps"] for e in s["episode_log"]) / EPISODES,
+              "standin_log": log, "robot_sim_log": [[e["goal"], e["steps"]]
+                                                    for e in s["episode_log"]]}
     (scratch / "goal-rates.json").write_text(json.dumps(result, indent=1) + "\n")
     print("goal rates:", result)
     assert s["episodes"] == EPISODES

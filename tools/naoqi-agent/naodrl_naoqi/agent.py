@@ -17,6 +17,8 @@ One loop, polling every `--poll` s (10 ms), owns every NAOqi call:
 import argparse
 import json
 import math
+import os
+import queue
 import random
 import signal
 import sys
@@ -125,11 +127,12 @@ class Agent:
         self.ball = None  # (x, y mm field, receipt us)
         self.ball_stamp = None
         self.fresh_ball = False
-        self.last_step = 0
+        self.next_step = 0
         self.prev_fall = None
         self.prev_chest = 0.0
         self.bridge_up = False
         self.stop_flag = False
+        self.due = False
         self.c = {k: 0 for k in ("states", "move_toward", "stop_move", "naoqi_connects",
                                  "naoqi_lost", "falls", "chest_presses", "episodes_ended",
                                  "bridge_gone", "ball_msgs_bad", "cmd_malformed")}
@@ -323,29 +326,53 @@ class Agent:
         self.sent_in_episode += 1
 
     # ------------------------------------------------------------ the loop
+    def handle(self, item):
+        kind, payload, rx = item
+        if kind == "cmd":
+            try:
+                cmd = walk_command_t.decode(payload)
+            except Exception:  # noqa: BLE001  (lcm-gen raises ValueError, struct.error)
+                self.gate.on_malformed()
+                self.c["cmd_malformed"] += 1
+                return
+            self.gate.on_command(cmd, rx)
+        elif kind == "bridge_up":
+            self.bridge_up = True
+            self.gate.on_bridge_appeared()
+        elif kind == "bridge_gone":
+            self.bridge_up = False
+            self.c["bridge_gone"] += 1
+            log("the bridge's token went away")
+        elif kind == "ball":
+            self.on_ball_msg(payload, rx)
+
     def drain(self):
         while True:
             try:
-                kind, payload, rx = self.link.inbox.get_nowait()
-            except Exception:  # noqa: BLE001  (queue.Empty)
+                item = self.link.inbox.get_nowait()
+            except queue.Empty:
                 return
-            if kind == "cmd":
+            self.handle(item)
+
+    def wait(self, until):
+        """Sleeps until monotonic `until`, but a command (or any link event) that comes
+        meanwhile is acted on at once: the walk answers the bridge within a qi call, not a
+        poll period, later."""
+        while True:
+            left = until - time.monotonic()
+            if left <= 0.0:
+                return
+            try:
+                item = self.link.inbox.get(timeout=left)
+            except queue.Empty:
+                return
+            self.handle(item)
+            self.drain()
+            if self.robot is not None:
                 try:
-                    cmd = walk_command_t.decode(payload)
-                except Exception:  # noqa: BLE001  (lcm-gen raises ValueError, struct.error)
-                    self.gate.on_malformed()
-                    self.c["cmd_malformed"] += 1
-                    continue
-                self.gate.on_command(cmd, rx)
-            elif kind == "bridge_up":
-                self.bridge_up = True
-                self.gate.on_bridge_appeared()
-            elif kind == "bridge_gone":
-                self.bridge_up = False
-                self.c["bridge_gone"] += 1
-                log("the bridge's token went away")
-            elif kind == "ball":
-                self.on_ball_msg(payload, rx)
+                    self.apply(mono_us())
+                except naoqi.NaoqiLost as e:
+                    self.lost(e)
 
     def tick(self):
         self.drain()
@@ -357,21 +384,33 @@ class Agent:
             self.poll_naoqi(now)
             self.apply(now)
             if self.halt is None:
-                since = now - self.last_step
-                period = self.a.period * 1e6
-                if since >= period and (self.fresh_ball or since >= 1.5 * period):
-                    self.last_step = now
-                    self.fresh_ball = False
-                    self.publish()
+                self.control_step(now)
         except naoqi.NaoqiLost as e:
             self.lost(e)
+
+    def control_step(self, now):
+        """One state per period on a fixed schedule (`next_step` += period), each sent at
+        the first fresh ball image within half a period of its slot (or at the slot's end
+        without one): the state carries the newest image, the schedule keeps the period."""
+        period = int(self.a.period * 1e6)
+        if self.next_step == 0 or now > self.next_step + 2 * period:
+            self.next_step = now
+        opened = now >= self.next_step - period // 2
+        if opened and (self.fresh_ball or now >= self.next_step + period // 2):
+            self.next_step += period
+            self.fresh_ball = False
+            self.publish()
+        else:
+            # The slot is open, waiting for the next image: look again soon.
+            self.due = opened
 
     def run(self, duration):
         end = None if duration is None else time.monotonic() + duration
         while not self.stop_flag and (end is None or time.monotonic() < end):
             t0 = time.monotonic()
+            self.due = False
             self.tick()
-            time.sleep(max(0.0, self.a.poll - (time.monotonic() - t0)))
+            self.wait(t0 + (self.a.poll / 5 if self.due else self.a.poll))
 
     def shutdown(self):
         """stopMove and rest(), whatever state NAOqi is in: errors are logged, not raised."""
@@ -425,4 +464,9 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    rc = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # libqi's threads may still hold Python objects when the interpreter finalises, which
+    # can abort the process after all the work is done: leave without finalising.
+    os._exit(rc)

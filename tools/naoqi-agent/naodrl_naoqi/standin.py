@@ -21,6 +21,7 @@ table) is executed by the plant. What the agent sees is only what a NAO would sh
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -66,6 +67,7 @@ class World:
         self.offset = geometry.compose(self.field(robot), geometry.inverse(args.odom_start))
         self.vel = (0.0, 0.0, 0.0)
         self.subscribers = set()
+        self.last_step = time.monotonic()
         self.place()
 
     @staticmethod
@@ -91,6 +93,7 @@ class World:
 
     def step(self):
         """One period of the plant; an ended episode is replaced at once by the next."""
+        self.last_step = time.monotonic()
         before = self.odom()
         v = self.walk_velocity()
         self.plant.step(v)
@@ -153,7 +156,8 @@ class ALMotion:
             v = (x, y, theta)
             if not all(math.isfinite(c) and -1.0 <= c <= 1.0 for c in v):
                 raise RuntimeError(f"ALMotion.moveToward: arguments must be in [-1, 1], got {v}")
-            self.w.note("moveToward", *v)
+            # The 4th argument noted: how long after the last period's step it came, s.
+            self.w.note("moveToward", *v, time.monotonic() - self.w.last_step)
             if self.w.awake and not self.w.fallen:
                 self.w.cmd = v
 
@@ -336,4 +340,9 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    rc = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # libqi's threads may still hold Python objects when the interpreter finalises, which
+    # can abort the process after all the work is done: leave without finalising.
+    os._exit(rc)
