@@ -113,9 +113,9 @@ class Rig:
         self.procs.append(p)
         return p
 
-    def start_bridge(self, k=0):
+    def start_bridge(self, k=0, extra=()):
         cmd = [self.bin, "robot", "--robot", self.robot, "--endpoint", self.ep,
-               "--stats", str(self.d / f"bridge{k}.json")]
+               "--stats", str(self.d / f"bridge{k}.json"), *extra]
         if self.policy:
             cmd += ["--policy", str(self.policy)]
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
@@ -284,12 +284,12 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
         stop(sim, signal.SIGKILL)
         z.close()
     s = json.loads((scratch / "sim.json").read_text())
-    ps, ses = rate(sum(1 for g, _, _ in log if g), EPISODES)
+    ps, ses = rate(sum(1 for e in log if e[0]), EPISODES)
     pr, ser = rate(s["goals"], s["episodes"])
     se = math.hypot(ses, ser)
     result = {"episodes": EPISODES, "standin": [ps, ses], "robot_sim": [pr, ser],
               "diff": ps - pr, "se_diff": se, "standin_wall_s": wall,
-              "standin_mean_steps": sum(n for _, _, n in log) / EPISODES,
+              "standin_mean_steps": sum(e[2] for e in log) / EPISODES,
               "robot_sim_mean_steps": sum(e["steps"] for e in s["episode_log"]) / EPISODES,
               "standin_log": log, "robot_sim_log": [[e["goal"], e["steps"]]
                                                     for e in s["episode_log"]]}
@@ -297,6 +297,41 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
     print("goal rates:", result)
     assert s["episodes"] == EPISODES
     assert abs(ps - pr) <= 2 * se, result
+
+
+def test_learning_through_the_agent_gets_the_plants_kick_rewards_from_the_bridge(
+        naodrl_bin, plant_fmu, learned_policy, scratch):
+    """`naodrl robot --learn --task-reward kicking` with the agent, which reports no reward:
+    the bridge judges each kick from the states by the plant's own code (`step_outcome`,
+    `push_reward`). Every kick it judged is an episode the plant ended with a push, found by
+    where the ball came to rest, and the judged reward is the plant's for that push."""
+    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=SPEED, period=0.2 / SPEED,
+              policy=learned_policy, tag="lj")
+    try:
+        rig.start_standin()
+        agent = rig.start_agent()
+        bridge = rig.start_bridge(extra=["--learn", "--task-reward", "kicking"])
+        end = time.monotonic() + 300
+        while rig.stats()["episodes"] < 16:
+            assert time.monotonic() < end and agent.poll() is None and bridge.poll() is None
+            time.sleep(0.5)
+        assert stop(bridge) == 0
+        plant_log = rig.stats()["episode_log"]
+    finally:
+        rig.close()
+    b = json.loads((scratch / "bridge0.json").read_text())
+    kicks = b["judge"]["kicks"]
+    pushes = [e for e in plant_log if e[1] in (1, 2, 3)]  # goal, wide, stopped
+    assert len(kicks) >= 8 and len(pushes) >= len(kicks) - 1, (len(kicks), len(pushes))
+    for k in kicks:
+        near = [e for e in pushes if math.hypot(e[4] - k["ball"][0], e[5] - k["ball"][1]) < 1.0]
+        assert len(near) == 1, (k, pushes)
+        e = near[0]
+        assert e[0] == k["goal"], (k, e)
+        assert abs(e[3] - k["reward"]) <= 1e-3 * max(1.0, abs(e[3])), (k, e)
+    p = b["policy"]
+    assert p["steps"] > 100 and p["held"] >= 4 * len(kicks) and p["terminals"] >= len(kicks)
+    assert b["learning"] is True
 
 
 def test_faults_stop_the_walk_in_time_and_the_loop_recovers(naodrl_bin, plant_fmu, scratch):

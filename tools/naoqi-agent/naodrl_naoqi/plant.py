@@ -13,7 +13,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 REALS = ("vx", "vy", "vtheta", "robot_x", "robot_y", "robot_theta", "ball_x", "ball_y",
-         "rho", "gamma", "phi", "psi")
+         "rho", "gamma", "phi", "psi", "reward_x")
 BOOLS = ("done", "goal")
 INTS = ("episode", "end_cause", "seed")
 
@@ -46,6 +46,10 @@ class Plant:
         r = self.fmu.getReal([self.vr[k] for k in ("robot_x", "robot_y", "robot_theta",
                                                   "ball_x", "ball_y")])
         return (r[0], r[1], r[2]), (r[3], r[4])
+
+    def reward(self):
+        """The last step's reward (the three agents' are equal in kicking)."""
+        return self.fmu.getReal([self.vr["reward_x"]])[0]
 
     def done(self):
         return bool(self.fmu.getBoolean([self.vr["done"]])[0])

@@ -7,9 +7,10 @@ agent calls, and moves the body and the ball by NaoPlant.fmu (plant.py): every p
 walk command from moveToward (denormalised by this robot's own maxima, the speeds.py
 table) is executed by the plant. What the agent sees is only what a NAO would show:
 - getRobotPosition(True): odometry, which starts at an arbitrary pose and does not see the
-  robot being carried: when an episode ends the plant places robot and ball anew (the
-  operator's reset), the odometry stays continuous, and `NaoDrl/StartPose` in ALMemory
-  says where the robot was put ([n, x mm, y mm, theta deg]);
+  robot being carried: `--reset-delay` periods after an episode ends (robot still, ball
+  at rest where the plant left it) the plant places robot and ball anew (the operator's
+  reset), the odometry stays continuous, and `NaoDrl/StartPose` in ALMemory says where the
+  robot was put ([n, x mm, y mm, theta deg]);
 - redBallDetected: the ball's angular position and size in a camera whose pose in
   FRAME_ROBOT (the head tracking the ball, within NAO's head-yaw range) is carried in the
   event, as NAOqi's is, written once per period while the ball is in the field of view;
@@ -68,6 +69,7 @@ class World:
         self.vel = (0.0, 0.0, 0.0)
         self.subscribers = set()
         self.last_step = time.monotonic()
+        self.hold = 0
         self.place()
 
     @staticmethod
@@ -87,13 +89,21 @@ class World:
         self.events.append((time.monotonic(), name, list(args)))
 
     def walk_velocity(self):
-        if not self.awake or self.fallen:
+        if not self.awake or self.fallen or self.hold:
             return (0.0, 0.0, 0.0)
         return tuple(c * m for c, m in zip(self.cmd, self.vmax))
 
     def step(self):
-        """One period of the plant; an ended episode is replaced at once by the next."""
+        """One period of the plant. An ended episode stays as it ended (robot still, ball
+        where it stopped) for `--reset-delay` periods, the operator's reaction, then robot
+        and ball are placed for the next one."""
         self.last_step = time.monotonic()
+        if self.hold > 0:
+            self.hold -= 1
+            if self.hold == 0:
+                self.reset()
+            self.see()
+            return
         before = self.odom()
         v = self.walk_velocity()
         self.plant.step(v)
@@ -104,16 +114,25 @@ class World:
         p = self.plant.period
         self.vel = (d[0] / p, d[1] / p, d[2] / p)
         if self.plant.done():
-            self.episodes.append((self.plant.goal(), self.plant.end_cause(), self.ep_steps))
+            _, ball = self.plant.world()
+            self.episodes.append((self.plant.goal(), self.plant.end_cause(), self.ep_steps,
+                                  self.plant.reward(), ball[0], ball[1]))
             self.ep_steps = 0
-            odom = self.odom()
-            self.plant.step((0.0, 0.0, 0.0))  # the plant draws the next episode
-            robot, _ = self.plant.world()
-            self.offset = geometry.compose(self.field(robot), geometry.inverse(odom))
-            self.n += 1
-            self.note("reset", self.n)
-            self.place()
+            self.vel = (0.0, 0.0, 0.0)
+            self.hold = self.a.reset_delay
+            if self.hold == 0:
+                self.reset()
         self.see()
+
+    def reset(self):
+        """The plant's next episode; the odometry does not see the robot carried."""
+        odom = self.odom()
+        self.plant.step((0.0, 0.0, 0.0))  # the plant draws the next episode
+        robot, _ = self.plant.world()
+        self.offset = geometry.compose(self.field(robot), geometry.inverse(odom))
+        self.n += 1
+        self.note("reset", self.n)
+        self.place()
 
     def see(self):
         """redBallDetected as NAOqi's ALRedBallDetection writes it, if the ball is seen."""
@@ -140,7 +159,7 @@ class World:
             [0.0] * 6, cam, 0]
 
     def stats(self):
-        goals = sum(1 for g, _, _ in self.episodes if g)
+        goals = sum(1 for e in self.episodes if e[0])
         return {"episodes": len(self.episodes), "goals": goals, "steps": self.steps,
                 "episode_log": self.episodes, "events": self.events,
                 "walking": self.walk_velocity() != (0.0, 0.0, 0.0), "cmd": self.cmd}
@@ -299,6 +318,8 @@ def parser():
     a("--speed", type=float, default=1.0, help="plant periods per 0.2 s of the wall clock")
     a("--ball-radius", type=float, default=0.05, help="m")
     a("--max-range", type=float, default=5.0, help="farthest ball the camera detects, m")
+    a("--reset-delay", type=int, default=6,
+      help="periods an ended episode stays as it ended before the next is placed")
     a("--odom-start", type=lambda s: tuple(float(x) for x in s.split(",")),
       default=(0.3, -0.2, 0.4), help="the odometry at boot, x m, y m, theta rad")
     a("--stats", default=None, help="write the episodes and motion calls as JSON on exit")
