@@ -156,6 +156,10 @@ pub struct RobotArgs {
     /// Keep learning online with the task's reward.
     #[arg(long)]
     pub learn: bool,
+    /// Judge the task's reward and episode ends here, from the state, by the plant's code
+    /// (for a robot that reports none, such as the NAOqi agent): kicking.
+    #[arg(long)]
+    pub task_reward: Option<String>,
     /// Also publish each command as a CDR geometry_msgs/Twist on this key.
     #[arg(long)]
     pub ros2_twist: Option<String>,

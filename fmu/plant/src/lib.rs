@@ -68,6 +68,6 @@ pub use plant::{Plant, SnapshotError, StepOutput, WorldView};
 pub use readings::Readings;
 pub use tasks::{
     DribbleReward, DribblingModel, DribblingParams, EndSignal, KickEnds, KickModel, KickReward,
-    KickingParams, MountainCarParams, RollOut,
+    KickedBall, KickingParams, MountainCarParams, RollOut,
 };
 pub use walk::Walk;

@@ -8,6 +8,7 @@ use link::keys;
 use link::presence::PresenceWatch;
 use link::telemetry::TelemetryPublisher;
 
+use super::judge::KickJudge;
 use super::policy::{limits_of, load_controller, scheme_name, Online, SharedPolicy};
 use super::{open_session, write_json, Stopper};
 use crate::cli::RobotArgs;
@@ -44,10 +45,13 @@ pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
     let scheme = scheme_name(controller.config().scheme);
     let session = open_session(args.endpoint.as_deref(), args.zenoh_config.as_deref())?;
     let telemetry = TelemetryPublisher::new(&session, &args.robot, args.telemetry_decimation)?;
-    let policy = SharedPolicy(Arc::new(Mutex::new(Online::new(
-        controller,
-        Some(telemetry),
-    ))));
+    let mut online = Online::new(controller, Some(telemetry));
+    match args.task_reward.as_deref() {
+        None => {}
+        Some("kicking") => online.set_judge(KickJudge::kicking(params.period_s)),
+        Some(other) => anyhow::bail!("--task-reward must be kicking, got {other:?}"),
+    }
+    let policy = SharedPolicy(Arc::new(Mutex::new(online)));
     let who = format!("naodrl robot {}", args.robot);
     let robot_presence = PresenceWatch::start(&session, &keys::alive_robot(&args.robot)?, &who)?;
     let config = BridgeConfig {
@@ -85,6 +89,10 @@ pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
             "stop": cause.name(),
             "bridge": stats,
             "policy": online.counters(),
+            "judge": online.judge().map(|j| serde_json::json!({
+                "counters": j.counters(),
+                "kicks": j.kicks(),
+            })),
             "robot_presence": {
                 "appeared": robot_presence.appeared(),
                 "left": robot_presence.left(),

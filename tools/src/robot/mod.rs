@@ -14,6 +14,7 @@
 //! (tests use private ports), and `--zenoh-config FILE` replaces it.
 
 mod bridge;
+pub mod judge;
 mod msg;
 pub mod policy;
 pub mod sim;

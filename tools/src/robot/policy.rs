@@ -16,6 +16,8 @@ use link::bridge::{now_us, CommandPolicy, WalkLimits};
 use link::telemetry::TelemetryPublisher;
 use link::{RobotState, StepTelemetry};
 
+use super::judge::{Judged, KickJudge};
+
 /// Counters of the policy side of a bridge.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct PolicyCounters {
@@ -30,6 +32,9 @@ pub struct PolicyCounters {
     /// Interruptions (ball out of sight, link down, robot restarted): the pending step was
     /// dropped, so no update bridges them.
     pub interruptions: u64,
+    /// States answered with zero without stepping the controller, because the task's judge
+    /// (`--task-reward`) holds: the kicked ball rolls, or the episode is over.
+    pub held: u64,
 }
 
 /// The controller and its bookkeeping, shared between the bridge (which calls it) and the
@@ -41,6 +46,9 @@ pub struct Online {
     /// Episode and `done` of the last state given to the controller.
     last: Option<(i64, bool)>,
     counters: PolicyCounters,
+    /// The task's reward and ends computed here from the state (`--task-reward`), for a
+    /// robot that reports none.
+    judge: Option<KickJudge>,
 }
 
 impl Online {
@@ -53,7 +61,18 @@ impl Online {
             telemetry,
             last: None,
             counters: PolicyCounters::default(),
+            judge: None,
         }
+    }
+
+    /// Judges the task's reward and ends with `judge` instead of taking the state's.
+    pub fn set_judge(&mut self, judge: KickJudge) {
+        self.judge = Some(judge);
+    }
+
+    /// The judge, if any.
+    pub fn judge(&self) -> Option<&KickJudge> {
+        self.judge.as_ref()
     }
 
     /// The controller.
@@ -68,6 +87,22 @@ impl Online {
 
     /// The controller's command for a validated state.
     pub fn command(&mut self, s: &RobotState) -> [f64; 3] {
+        let judged;
+        let s = match self.judge.as_mut().map(|j| j.judge(s)) {
+            None => s,
+            Some(Judged::Hold) => {
+                self.counters.held += 1;
+                return [0.0; 3];
+            }
+            Some(Judged::Step { reward, done }) => {
+                judged = RobotState {
+                    reward: [reward; 3],
+                    done,
+                    ..s.clone()
+                };
+                &judged
+            }
+        };
         let n = self.controller.config().agents.len().min(3);
         let obs = s.observation();
         if let Some((episode, done)) = self.last {

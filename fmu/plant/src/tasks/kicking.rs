@@ -311,8 +311,9 @@ impl KickingParams {
     /// The reward of the step that ends with the pushed ball at `end` (goal line crossing,
     /// rest point, or where it left the field under [`KickEnds::Eq2`]). `alpha_error`:
     /// |heading of the kicked ball - heading kick point->target| in deg; `kick`: where the
-    /// ball was pushed from; `last`: the true observation at the end.
-    fn push_reward(&self, ball: &KickedBall, field: &FieldParams, last: &Observation) -> f64 {
+    /// ball was pushed from; `last`: the true observation at the end. Public so that the
+    /// bridge judges a real robot's kick by this same code (`naodrl robot --task-reward`).
+    pub fn push_reward(&self, ball: &KickedBall, field: &FieldParams, last: &Observation) -> f64 {
         let goal = ball.end == EndCause::Goal;
         match self.reward {
             KickReward::Eq2 => {
@@ -349,6 +350,39 @@ impl KickingParams {
         }
     }
 
+    /// The reward and end of a period without a push, from the true observation `exact`,
+    /// the robot's place and the episode's time (s): the step reward of Eq. 2 (or the
+    /// authors'), the ends of [`Self::ends`] and the timeout, less `failure_penalty` at a
+    /// true terminal loss of the ball. The plant's step and the bridge's judge of a real
+    /// robot both call it.
+    pub fn step_outcome(
+        &self,
+        exact: &Observation,
+        robot: &Point2<f64>,
+        time: f64,
+        field: &FieldParams,
+    ) -> (f64, Option<EndCause>) {
+        let r = self.step_reward(exact);
+        let angles = self.ends == KickEnds::Eq2;
+        let end = if self.robot_out(robot, field) {
+            Some(EndCause::RobotOut)
+        } else if angles && exact.gamma.abs() > self.end_gamma {
+            Some(EndCause::GammaLimit)
+        } else if angles && exact.phi.abs() > self.end_phi {
+            Some(EndCause::PhiLimit)
+        } else if time >= self.soccer.max_time - 1e-9 {
+            Some(EndCause::Timeout)
+        } else {
+            None
+        };
+        match end {
+            Some(e) if !self.truncates(e) && e != EndCause::Timeout => {
+                (r - self.failure_penalty, end)
+            }
+            _ => (r, end),
+        }
+    }
+
     /// Whether the robot at `robot` has left the field, as [`Self::ends`] tests it.
     fn robot_out(&self, robot: &Point2<f64>, field: &FieldParams) -> bool {
         match self.ends {
@@ -360,15 +394,15 @@ impl KickingParams {
 
 /// Where a pushed ball ended up.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct KickedBall {
+pub struct KickedBall {
     /// Goal, Wide or Stopped.
-    end: EndCause,
+    pub end: EndCause,
     /// Where it crossed the goal line, left the field, or stopped.
-    pos: Point2<f64>,
+    pub pos: Point2<f64>,
     /// Where it was pushed from.
-    kick: Point2<f64>,
+    pub kick: Point2<f64>,
     /// |push heading - heading kick point->target| in deg.
-    alpha_error: f64,
+    pub alpha_error: f64,
 }
 
 /// A running kicking episode.
@@ -427,25 +461,11 @@ impl Kicking {
             return s;
         }
         let exact = w.exact();
-        let r = p.step_reward(&exact);
+        let (r, end) = p.step_outcome(&exact, &w.robot(), w.time, field);
         let mut s = TaskStep::new(w.perceive(m, rng).to_array(), [r; 3]);
-        let angles = p.ends == KickEnds::Eq2;
-        s.end = if p.robot_out(&w.robot(), field) {
-            Some(EndCause::RobotOut)
-        } else if angles && exact.gamma.abs() > p.end_gamma {
-            Some(EndCause::GammaLimit)
-        } else if angles && exact.phi.abs() > p.end_phi {
-            Some(EndCause::PhiLimit)
-        } else if w.time >= p.soccer.max_time - 1e-9 {
-            Some(EndCause::Timeout)
-        } else {
-            None
-        };
-        if let Some(end) = s.end {
+        s.end = end;
+        if let Some(end) = end {
             s.truncated = p.truncates(end);
-            if !s.truncated && end != EndCause::Timeout {
-                s.rewards = [r - p.failure_penalty; 3];
-            }
         }
         s
     }

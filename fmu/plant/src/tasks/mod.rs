@@ -5,7 +5,7 @@ mod kicking;
 mod mountain_car;
 
 pub use dribbling::{DribbleReward, DribblingModel, DribblingParams};
-pub use kicking::{EndSignal, KickEnds, KickModel, KickReward, KickingParams, RollOut};
+pub use kicking::{EndSignal, KickEnds, KickModel, KickReward, KickedBall, KickingParams, RollOut};
 pub use mountain_car::MountainCarParams;
 
 pub(crate) use dribbling::Dribbling;
