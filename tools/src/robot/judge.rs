@@ -221,7 +221,11 @@ impl KickJudge {
         };
         let end = if ball.x >= line - 1e-6 && ball.y.abs() < self.field.goal_half_width {
             Some(EndCause::Goal)
-        } else if !self.field.contains(&ball) {
+        } else if ball.x.abs() >= line - 1e-6
+            || ball.y.abs() >= self.field.width / 2.0 - 1e-6
+            || !self.field.contains(&ball)
+        {
+            // Out, or on the boundary where the plant's closed-form roll leaves it.
             Some(EndCause::Wide)
         } else if still >= STILL_STATES || states + 1 >= MAX_ROLL_STATES || s.done {
             Some(EndCause::Stopped)
