@@ -428,3 +428,43 @@ def test_faults_stop_the_walk_in_time_and_the_loop_recovers(naodrl_bin, plant_fm
     assert timings["bridge_kill_to_stopMove_s"] < 0.5 + 0.05, timings
     # Back-off at most 1 s, then wakeUp, StandInit and the next control period.
     assert timings["standin_restart_to_walk_s"] < 1.0 + 1.0, timings
+
+
+def test_a_ball_from_zenoh_is_seen_then_ages_out(naodrl_bin, plant_fmu, scratch):
+    """`--ball-source zenoh`: a ball published in the robot frame is in the state (rho,
+    gamma as sent, ball_seen, its age in age_us); junk ball messages are counted; once the
+    ball stops coming, ball_seen turns false after --ball-max-age."""
+    from naodrl_naoqi.link import robot_state_t
+    rig = Rig(scratch, naodrl_bin, plant_fmu, tag="zb")
+    key = f"naodrl/robot/{rig.robot}/ball"
+    got = []
+    sub = rig.z.declare_subscriber(
+        f"naodrl/robot/{rig.robot}/state",
+        lambda s: got.append((time.monotonic(), robot_state_t.decode(bytes(s.payload.to_bytes())))))
+    try:
+        rig.start_standin()
+        agent = rig.start_agent("--ball-source", "zenoh", "--ball-key", key,
+                                "--ball-max-age", "0.4")
+        pub = rig.z.declare_publisher(key)
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            pub.put(json.dumps({"x": 1000.0, "y": 0.0, "frame": "robot"}))
+            time.sleep(0.05)
+        for junk in ("{", json.dumps({"x": "a", "y": 0}), json.dumps({"x": 1, "y": 2,
+                                                                       "frame": "moon"})):
+            pub.put(junk)
+        t_last = time.monotonic()
+        time.sleep(1.0)
+        assert stop(agent) == 0
+    finally:
+        sub.undeclare()
+        rig.close()
+    seen = [m for t, m in got if m.ball_seen]
+    assert len(seen) >= 8, len(got)
+    for m in seen[2:]:
+        assert abs(m.rho - 1000.0) < 1.0 and abs(m.gamma) < 0.1, (m.rho, m.gamma)
+        assert 0 <= m.age_us < 100_000
+    late = [m for t, m in got if t > t_last + 0.4 + 0.25]
+    assert late and not any(m.ball_seen for m in late)
+    a = json.loads((scratch / "agent.json").read_text())
+    assert a["counters"]["ball_msgs_bad"] == 3, a

@@ -131,6 +131,7 @@ class Agent:
         self.prev_fall = None
         self.prev_chest = 0.0
         self.bridge_up = False
+        self.bridges = 0
         self.stop_flag = False
         self.due = False
         self.c = {k: 0 for k in ("states", "move_toward", "stop_move", "naoqi_connects",
@@ -337,12 +338,16 @@ class Agent:
                 return
             self.gate.on_command(cmd, rx)
         elif kind == "bridge_up":
+            # Tokens are counted: a restarted bridge's token may come before its old
+            # self's goes away (a hung bridge's leaves only with its lease).
+            self.bridges += 1
             self.bridge_up = True
             self.gate.on_bridge_appeared()
         elif kind == "bridge_gone":
-            self.bridge_up = False
+            self.bridges = max(0, self.bridges - 1)
+            self.bridge_up = self.bridges > 0
             self.c["bridge_gone"] += 1
-            log("the bridge's token went away")
+            log("a bridge's token went away" + ("" if self.bridge_up else "; none is left"))
         elif kind == "ball":
             self.on_ball_msg(payload, rx)
 
@@ -439,7 +444,7 @@ def main(argv=None):
     try:
         session = open_session(args.endpoint, args.zenoh_config)
         link = Link(session, args.robot, args.ball_key if args.ball_source == "zenoh" else None)
-    except (ValueError, OSError, Exception) as e:  # noqa: BLE001  (zenoh.ZError too)
+    except Exception as e:  # noqa: BLE001  (a bad id is ValueError, zenoh's are ZError)
         log(f"cannot open the zenoh link: {e}")
         return 2
     agent = Agent(args, link)
