@@ -14,7 +14,6 @@ One loop, polling every `--poll` s (10 ms), owns every NAOqi call:
 - SIGINT/SIGTERM -> stopMove and rest(), then exit 0.
 """
 
-import argparse
 import json
 import math
 import os
@@ -26,6 +25,7 @@ import time
 from pathlib import Path
 
 from . import geometry, naoqi, speeds
+from .cli import parser
 from .gate import CommandGate
 from .link import Link, open_session, robot_state_t, walk_command_t
 
@@ -39,68 +39,6 @@ def log(msg):
 
 def mono_us():
     return time.monotonic_ns() // 1000
-
-
-def triple(text):
-    """'A,B,C' -> three finite floats (argparse type)."""
-    try:
-        v = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C") from None
-    if len(v) != 3 or not all(math.isfinite(x) for x in v):
-        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C, all finite")
-    return v
-
-
-def pair(text):
-    v = triple(text + ",0") if text.count(",") == 1 else None
-    if v is None:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected two numbers X,Y")
-    return v[:2]
-
-
-def positive(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return v
-
-
-def parser():
-    p = argparse.ArgumentParser(prog="python -m naodrl_naoqi.agent", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    a = p.add_argument
-    a("--url", default="tcp://nao.local:9559", help="NAOqi's URL")
-    a("--robot", required=True, help="robot id: the keys naodrl/robot/<id>/...")
-    a("--start-pose", type=triple, default=(-1500.0, 0.0, 0.0), metavar="X,Y,TH",
-      help="where the robot stands at each episode's start, field frame (mm, mm, deg); "
-           "ALMemory NaoDrl/StartPose [n, x, y, th], when written, overrides it")
-    a("--target", type=pair, default=(4500.0, 0.0), metavar="X,Y",
-      help="the target in the field frame, mm (kicking: the opponent goal's centre)")
-    a("--ball-source", choices=("naoqi", "zenoh"), default="naoqi",
-      help="naoqi: ALRedBallDetection via ALMemory redBallDetected; zenoh: --ball-key")
-    a("--ball-key", default=None, help="zenoh key of JSON {x, y (mm), frame: robot|field}")
-    a("--ball-max-age", type=positive, default=0.5, help="ball_seen false past this age, s")
-    a("--ball-radius", type=positive, default=0.05, help="ball radius, m")
-    a("--period", type=positive, default=0.2, help="control period, s")
-    a("--timeout", type=positive, default=0.5,
-      help="stop when no valid command came for this long, s (robot-sim's --timeout)")
-    a("--poll", type=positive, default=0.01, help="loop period, s")
-    a("--max-speed", type=triple, default=None, metavar="VX,VY,VTH",
-      help="speeds at moveToward 1.0 (mm/s, mm/s, deg/s) instead of getMoveConfig('Max')")
-    a("--step-period", type=positive, default=speeds.STEP_PERIOD_S,
-      help="duration of one step at MaxStepFrequency, s")
-    a("--posture-speed", type=positive, default=0.5, help="goToPosture's speed fraction")
-    a("--reconnect-max", type=positive, default=2.0, help="longest reconnect back-off, s")
-    a("--no-rest", action="store_true", help="do not call rest() on exit")
-    a("--endpoint", default=None, help="zenoh loopback meeting endpoint (tcp/127.0.0.1:7447)")
-    a("--zenoh-config", default=None, help="zenoh JSON5 configuration file")
-    a("--duration", type=positive, default=None, help="stop after this many seconds")
-    a("--stats", default=None, help="write the counters as JSON here on exit")
-    return p
 
 
 class Agent:

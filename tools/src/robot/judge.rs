@@ -27,6 +27,10 @@ pub const NEAR_MM: f64 = 200.0;
 pub const STILL_MM: f64 = 10.0;
 /// States of stillness that end the roll.
 pub const STILL_STATES: u32 = 3;
+/// A ball this close to the goal line or a touch line is on it, mm: the plant's closed-form
+/// roll stops a ball exactly on the line it crosses, and the robot's report of it carries
+/// float32 odometry (NAOqi's) and perception errors.
+pub const LINE_MM: f64 = 5.0;
 /// States after which a roll is ended wherever the ball is.
 pub const MAX_ROLL_STATES: u32 = 100;
 
@@ -219,10 +223,10 @@ impl KickJudge {
         } else {
             0
         };
-        let end = if ball.x >= line - 1e-6 && ball.y.abs() < self.field.goal_half_width {
+        let end = if ball.x >= line - LINE_MM && ball.y.abs() < self.field.goal_half_width {
             Some(EndCause::Goal)
-        } else if ball.x.abs() >= line - 1e-6
-            || ball.y.abs() >= self.field.width / 2.0 - 1e-6
+        } else if ball.x.abs() >= line - LINE_MM
+            || ball.y.abs() >= self.field.width / 2.0 - LINE_MM
             || !self.field.contains(&ball)
         {
             // Out, or on the boundary where the plant's closed-form roll leaves it.
@@ -364,6 +368,26 @@ mod tests {
         let want = p.k * (-psi / p.psi0).exp() * (-alpha / p.alpha0).exp();
         assert!(done && (reward - want).abs() < 1e-9, "{reward} {want}");
         assert_eq!(j.counters().stopped, 1);
+    }
+
+    #[test]
+    fn a_ball_reported_a_hair_short_of_the_line_between_the_posts_is_a_goal() {
+        // As the agent reports it: float32 odometry puts the ball 0.04 mm short.
+        let mut j = KickJudge::kicking(0.2);
+        j.judge(&state(0, [2900.0, 0.0, 0.0], [3000.0, 0.0]));
+        let end = loop {
+            match j.judge(&state(0, [2900.0, 0.0, 0.0], [4499.96, -370.0])) {
+                Judged::Hold => {}
+                other => break other,
+            }
+        };
+        let p = KickingParams::default();
+        let alpha = (-370.0f64).atan2(1499.96).to_degrees().abs();
+        let Judged::Step { reward, done } = end else {
+            panic!("the end")
+        };
+        assert!(done && (reward - p.k * (-alpha / p.alpha0).exp()).abs() < 1e-9);
+        assert_eq!(j.counters().goals, 1);
     }
 
     #[test]

@@ -1,0 +1,72 @@
+"""The agent's command line: every value checked at parse time, so that a bad one is an
+argparse error (exit 2, the value named) and never a traceback from inside the loop."""
+
+import argparse
+import math
+
+from . import speeds
+
+
+def triple(text):
+    """'A,B,C' -> three finite floats (argparse type)."""
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C") from None
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers A,B,C, all finite")
+    return v
+
+
+def pair(text):
+    v = triple(text + ",0") if text.count(",") == 1 else None
+    if v is None:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected two numbers X,Y")
+    return v[:2]
+
+
+def positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return v
+
+
+DESCRIPTION = "The NAOqi agent: naodrl robot's other end on a real NAO (README: On a real NAO)."
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="python -m naodrl_naoqi.agent", description=DESCRIPTION,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    a = p.add_argument
+    a("--url", default="tcp://nao.local:9559", help="NAOqi's URL")
+    a("--robot", required=True, help="robot id: the keys naodrl/robot/<id>/...")
+    a("--start-pose", type=triple, default=(-1500.0, 0.0, 0.0), metavar="X,Y,TH",
+      help="where the robot stands at each episode's start, field frame (mm, mm, deg); "
+           "ALMemory NaoDrl/StartPose [n, x, y, th], when written, overrides it")
+    a("--target", type=pair, default=(4500.0, 0.0), metavar="X,Y",
+      help="the target in the field frame, mm (kicking: the opponent goal's centre)")
+    a("--ball-source", choices=("naoqi", "zenoh"), default="naoqi",
+      help="naoqi: ALRedBallDetection via ALMemory redBallDetected; zenoh: --ball-key")
+    a("--ball-key", default=None, help="zenoh key of JSON {x, y (mm), frame: robot|field}")
+    a("--ball-max-age", type=positive, default=0.5, help="ball_seen false past this age, s")
+    a("--ball-radius", type=positive, default=0.05, help="ball radius, m")
+    a("--period", type=positive, default=0.2, help="control period, s")
+    a("--timeout", type=positive, default=0.5,
+      help="stop when no valid command came for this long, s (robot-sim's --timeout)")
+    a("--poll", type=positive, default=0.01, help="loop period, s")
+    a("--max-speed", type=triple, default=None, metavar="VX,VY,VTH",
+      help="speeds at moveToward 1.0 (mm/s, mm/s, deg/s) instead of getMoveConfig('Max')")
+    a("--step-period", type=positive, default=speeds.STEP_PERIOD_S,
+      help="duration of one step at MaxStepFrequency, s")
+    a("--posture-speed", type=positive, default=0.5, help="goToPosture's speed fraction")
+    a("--reconnect-max", type=positive, default=2.0, help="longest reconnect back-off, s")
+    a("--no-rest", action="store_true", help="do not call rest() on exit")
+    a("--endpoint", default=None, help="zenoh loopback meeting endpoint (tcp/127.0.0.1:7447)")
+    a("--zenoh-config", default=None, help="zenoh JSON5 configuration file")
+    a("--duration", type=positive, default=None, help="stop after this many seconds")
+    a("--stats", default=None, help="write the counters as JSON here on exit")
+    return p
