@@ -28,9 +28,9 @@ pub const STILL_MM: f64 = 10.0;
 /// States of stillness that end the roll.
 pub const STILL_STATES: u32 = 3;
 /// A ball this close to the goal line or a touch line is on it, mm: the plant's closed-form
-/// roll stops a ball exactly on the line it crosses, and the robot's report of it carries
-/// float32 odometry (NAOqi's) and perception errors.
-pub const LINE_MM: f64 = 5.0;
+/// roll stops a ball exactly on the line it crosses, and NAOqi reports odometry as float32
+/// (4.5 m to about 1e-4 mm). Larger would call a ball that stopped 3 mm short a goal.
+pub const LINE_MM: f64 = 0.01;
 /// States after which a roll is ended wherever the ball is.
 pub const MAX_ROLL_STATES: u32 = 100;
 
@@ -372,17 +372,17 @@ mod tests {
 
     #[test]
     fn a_ball_reported_a_hair_short_of_the_line_between_the_posts_is_a_goal() {
-        // As the agent reports it: float32 odometry puts the ball 0.04 mm short.
+        // As the agent reports it: float32 odometry puts the ball 0.004 mm short.
         let mut j = KickJudge::kicking(0.2);
         j.judge(&state(0, [2900.0, 0.0, 0.0], [3000.0, 0.0]));
         let end = loop {
-            match j.judge(&state(0, [2900.0, 0.0, 0.0], [4499.96, -370.0])) {
+            match j.judge(&state(0, [2900.0, 0.0, 0.0], [4499.996, -370.0])) {
                 Judged::Hold => {}
                 other => break other,
             }
         };
         let p = KickingParams::default();
-        let alpha = (-370.0f64).atan2(1499.96).to_degrees().abs();
+        let alpha = (-370.0f64).atan2(1499.996).to_degrees().abs();
         let Judged::Step { reward, done } = end else {
             panic!("the end")
         };
