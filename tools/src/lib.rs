@@ -8,9 +8,11 @@
 //!   [`fmi2::Slave`] (natively or through the packed FMUs).
 //! - [`runner`]: a scenario's schemes and runs on all cores, checkpoints and resume, and the
 //!   [`report`]s; [`scenario`] reads the TOML files; [`ablation`] runs a scenario under a
-//!   list of variants.
+//!   list of variants; [`sweep`] cuts a run into shards for other machines and merges them
+//!   back, and [`slurm`] writes the Slurm job array that runs them.
 //! - [`pack`], [`simulate`], [`ssp`]: FMUs out, any FMU simulated alone, the loop as SSP.
-//! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters.
+//! - [`bench`]: `naodrl bench`; [`tune`]: the hill climbing of the paper's parameters;
+//!   [`rollout`]: a controller from given start poses, as the authors' reference rows.
 //! - [`robot`]: the bridge, the emulated robot, the recorder, the message codec.
 #![deny(missing_docs)]
 
@@ -21,8 +23,11 @@ pub mod master;
 pub mod pack;
 pub mod report;
 pub mod robot;
+pub mod rollout;
 pub mod runner;
 pub mod scenario;
 pub mod simulate;
+pub mod slurm;
 pub mod ssp;
+pub mod sweep;
 pub mod tune;

@@ -10,6 +10,8 @@ use fmi2::{
 
 use crate::clock::WalkClock;
 use crate::{DribblingParams, KickingParams, MountainCarParams, Readings};
+#[cfg(test)]
+use crate::{GoalTest, PerceptionNoise, PushHeading, RollOut, RollSpeed};
 use crate::{Plant, PlantConfig, TaskConfig, WorldView};
 
 /// Value references of the plant's variables.
@@ -71,12 +73,12 @@ pub mod vr {
     pub const DONE: BooleanRef = BooleanRef(0);
     /// Output: the last finished kicking episode scored.
     pub const GOAL: BooleanRef = BooleanRef(1);
-    /// Parameter: hold the velocity per 0.25 s walk step.
-    pub const HOLD_WALK_STEP: BooleanRef = BooleanRef(2);
-    /// Parameter: B-Human's perception noise.
-    pub const BHUMAN_PERCEPTION: BooleanRef = BooleanRef(3);
-    /// Parameter: one control period of latency.
-    pub const LATENCY: BooleanRef = BooleanRef(4);
+    /// Parameter: hold the velocity per 0.25 s walk step (model, off, on).
+    pub const HOLD_WALK_STEP: IntegerRef = IntegerRef(32);
+    /// Parameter: B-Human's perception noise (model, off, on).
+    pub const BHUMAN_PERCEPTION: IntegerRef = IntegerRef(33);
+    /// Parameter: one control period of latency (model, off, on).
+    pub const LATENCY: IntegerRef = IntegerRef(34);
     /// Output: with `done`, the end is a truncation (the learners bootstrap).
     pub const TRUNCATED: BooleanRef = BooleanRef(5);
 
@@ -101,6 +103,18 @@ pub mod vr {
     pub const ROLL_OUT: IntegerRef = IntegerRef(26);
     /// Parameter: the reward.
     pub const REWARD: IntegerRef = IntegerRef(27);
+    /// Parameter: the heading of the push's alignment term.
+    pub const PUSH_HEADING: IntegerRef = IntegerRef(28);
+    /// Parameter: how the perception noise is drawn.
+    pub const PERCEPTION: IntegerRef = IntegerRef(29);
+    /// Parameter: how the rolling ball slows.
+    pub const ROLL_SPEED: IntegerRef = IntegerRef(30);
+    /// Parameter: where the goal test reads the rolling ball.
+    pub const GOAL_TEST: IntegerRef = IntegerRef(31);
+    /// Parameter: walk substeps per control period (0: the model's).
+    pub const SUBSTEPS: IntegerRef = IntegerRef(4);
+    /// Output: the step was a period of the kicked ball's roll (nothing to learn).
+    pub const ROLLING: BooleanRef = BooleanRef(6);
 }
 use vr::*;
 
@@ -129,11 +143,10 @@ fn param(name: &str, h: RealRef, start: f64, unit: &str, description: &str) -> V
         .description(description)
 }
 
-fn flag(name: &str, h: BooleanRef, description: &str) -> Variable {
-    Variable::boolean(name, h.0)
-        .parameter()
-        .start(false)
-        .description(description)
+/// A realism switch: an Enumeration of [`KEEP`] (the configuration's), `off` and `on`, so
+/// that a scenario can turn it either way over a `config` string.
+fn flag(name: &str, h: IntegerRef, description: &str) -> Variable {
+    choice(name, h, "Switch", &["off", "on"], description)
 }
 
 /// The item of a reading Enumeration that keeps the configuration's or the model's choice.
@@ -189,13 +202,18 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
         model: reading(v, MODEL),
         push_reference: reading(v, PUSH_REFERENCE),
         speed_noise: reading(v, SPEED_NOISE),
+        push_heading: reading(v, PUSH_HEADING),
+        perception: reading(v, PERCEPTION),
         ends: reading(v, ENDS),
         end_signal: reading(v, END_SIGNAL),
         roll_out: reading(v, ROLL_OUT),
+        roll_speed: reading(v, ROLL_SPEED),
+        goal_test: reading(v, GOAL_TEST),
         reward: reading(v, REWARD),
         goal_half_width: v.real(GOAL_HALF_WIDTH),
         start_phi_min: v.real(START_PHI_MIN),
         failure_penalty: v.real(FAILURE_PENALTY),
+        substeps: v.integer(SUBSTEPS),
     }
     .apply(&mut config)?;
     let set = |target: &mut f64, h: RealRef| {
@@ -221,9 +239,17 @@ fn read_config(v: &Values) -> Result<PlantConfig, String> {
         TaskConfig::MountainCar3d(_) => {}
     }
     let r = &mut config.realism;
-    r.hold_walk_step |= v.boolean(HOLD_WALK_STEP);
-    r.bhuman_perception |= v.boolean(BHUMAN_PERCEPTION);
-    r.latency |= v.boolean(LATENCY);
+    for (flag, h) in [
+        (&mut r.hold_walk_step, HOLD_WALK_STEP),
+        (&mut r.bhuman_perception, BHUMAN_PERCEPTION),
+        (&mut r.latency, LATENCY),
+    ] {
+        match reading(v, h) {
+            "off" => *flag = false,
+            "on" => *flag = true,
+            _ => {}
+        }
+    }
     Ok(config)
 }
 
@@ -238,6 +264,7 @@ impl PlantModel {
         }
         v.set_boolean(DONE, o.done);
         v.set_boolean(TRUNCATED, o.truncated);
+        v.set_boolean(ROLLING, o.rolling);
         v.set_real(EPISODE_TIME, o.time);
         v.set_integer(EPISODE, self.plant.episode().min(i32::MAX as u64) as i32);
         match self.plant.world() {
@@ -385,6 +412,13 @@ impl Model for PlantModel {
                     "with done: the end is a truncation (time limit, or every end of the \
                      authors' reading), so learners bootstrap; else a true terminal state",
                 ),
+            Variable::boolean("rolling", ROLLING.0)
+                .output()
+                .description(
+                    "the step was a period of the kicked ball's roll that did not end the \
+                     episode (roll_out = per-period): the walk ignored the command; learners \
+                     choose and update nothing",
+                ),
             Variable::boolean("goal", GOAL.0)
                 .output()
                 .description("the last finished kicking episode scored"),
@@ -462,14 +496,18 @@ impl Model for PlantModel {
             flag(
                 "hold_walk_step",
                 HOLD_WALK_STEP,
-                "hold the velocity per 0.25 s walk step",
+                "hold the velocity per 0.25 s walk step: off, on; model: the config's (off)",
             ),
             flag(
                 "bhuman_perception",
                 BHUMAN_PERCEPTION,
-                "B-Human's bearing and distance noise",
+                "B-Human's bearing and distance noise: off, on; model: the config's (off)",
             ),
-            flag("latency", LATENCY, "one control period of command latency"),
+            flag(
+                "latency",
+                LATENCY,
+                "one control period of command latency: off, on; model: the config's (off)",
+            ),
             param(
                 "goal_half_width",
                 GOAL_HALF_WIDTH,
@@ -540,9 +578,51 @@ impl Model for PlantModel {
                 "roll_out",
                 ROLL_OUT,
                 "RollOut",
-                &["instant", "real-time"],
-                "kicking: instant or real-time (the authors'); model: the model's",
+                &["instant", "real-time", "per-period"],
+                "kicking: instant, real-time (in the push's step) or per-period (a step a \
+                 period, the authors'); model: the model's",
             ),
+            choice(
+                "roll_speed",
+                ROLL_SPEED,
+                "RollSpeed",
+                &["linear", "energy"],
+                "kicking: the rolling ball loses decel Ts a period (linear) or v^2 falls by \
+                 2 decel Ts v (energy, the authors'); model: the model's",
+            ),
+            choice(
+                "goal_test",
+                GOAL_TEST,
+                "GoalTest",
+                &["crossing", "past-line"],
+                "kicking: the goal test at the interpolated crossing, or at the first period \
+                 past the line (the authors'); model: the model's",
+            ),
+            choice(
+                "push_heading",
+                PUSH_HEADING,
+                "PushHeading",
+                &["contact", "period-start"],
+                "the heading that turns the walk into the field frame for the push: at \
+                 contact, or the period's start (the authors'); model: the model's",
+            ),
+            choice(
+                "perception",
+                PERCEPTION,
+                "PerceptionNoise",
+                &["per-component", "shared"],
+                "perception noise: a factor per component, or one NOISE-scaled factor (the \
+                 authors'); model: the model's",
+            ),
+            Variable::integer("substeps", SUBSTEPS.0)
+                .parameter()
+                .start(0)
+                .min(0.0)
+                .max(1000.0)
+                .description(
+                    "walk substeps per control period (contact tests per period); 0: the \
+                     model's (eq2 4, authors-2d 1)",
+                ),
             choice(
                 "reward",
                 REWARD,
@@ -631,3 +711,7 @@ impl Model for PlantModel {
         Ok(PlantModel { plant, clock })
     }
 }
+
+#[cfg(test)]
+#[path = "fmu_tests.rs"]
+mod tests;

@@ -197,7 +197,9 @@ impl KickJudge {
         self.steps += 1;
         let robot = Point2::new(s.odometry[0], s.odometry[1]);
         let time = self.steps as f64 * self.period_s;
-        let (reward, end) = self.params.step_outcome(obs, &robot, time, &self.field);
+        let (reward, end) = self
+            .params
+            .step_outcome(obs, &ball, &robot, time, &self.field);
         let done = end.is_some() || s.done;
         if done {
             self.counters.other_ends += 1;
@@ -255,7 +257,6 @@ impl KickJudge {
         let kicked = KickedBall {
             end,
             pos: ball,
-            kick,
             alpha_error,
         };
         match end {
