@@ -71,6 +71,6 @@ pub use plant::{Plant, SnapshotError, StartError, StepOutput, WorldView};
 pub use readings::Readings;
 pub use tasks::{
     DribbleReward, DribblingModel, DribblingParams, EndSignal, GoalTest, KickEnds, KickModel,
-    KickReward, KickingParams, MountainCarParams, RollOut, RollSpeed,
+    KickReward, KickedBall, KickingParams, MountainCarParams, RollOut, RollSpeed,
 };
 pub use walk::Walk;

@@ -6,7 +6,8 @@ mod mountain_car;
 
 pub use dribbling::{DribbleReward, DribblingModel, DribblingParams};
 pub use kicking::{
-    EndSignal, GoalTest, KickEnds, KickModel, KickReward, KickingParams, RollOut, RollSpeed,
+    EndSignal, GoalTest, KickEnds, KickModel, KickReward, KickedBall, KickingParams, RollOut,
+    RollSpeed,
 };
 pub use mountain_car::MountainCarParams;
 
