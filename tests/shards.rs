@@ -164,7 +164,12 @@ fn shards_1_3_and_7_merged_equal_the_one_process_run() {
 #[test]
 fn an_ablation_s_shards_merge_into_its_variant_directories_and_tables() {
     let s = Scratch::new();
-    // 12 variants x 3 schemes x 1 run of 25 episodes: 36 jobs.
+    // Every variant of the file x 3 schemes x 1 run of 25 episodes.
+    let variants = std::fs::read_to_string(ABLATION)
+        .unwrap()
+        .matches("[[variant]]")
+        .count();
+    assert!(variants > 7, "more variants than the largest shard count");
     let plan = [
         "--runs",
         "1",
@@ -186,7 +191,7 @@ fn an_ablation_s_shards_merge_into_its_variant_directories_and_tables() {
         // 2 tables, and per variant 6 reports, 3 run files, 3 policies.
         assert_eq!(
             assert_same_run(&whole, &merged, &reports),
-            2 + 12 * (6 + 3 + 3)
+            2 + variants * (6 + 3 + 3)
         );
     }
 }
