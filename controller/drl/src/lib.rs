@@ -57,6 +57,7 @@ pub mod features;
 pub mod policy_file;
 pub mod presets;
 pub mod sarsa;
+mod scan;
 pub mod schedule;
 pub mod source;
 mod system;

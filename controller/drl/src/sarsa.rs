@@ -31,7 +31,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::features::ActiveSet;
-use crate::trace::{TraceKind, Traces};
+use crate::trace::{TraceKind, Traces, Visit};
 
 /// SARSA(lambda) hyperparameters of one learner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -206,26 +206,39 @@ impl Learner {
     /// The features are taken four at a time, `q += (p0 r0 + p1 r1) + (p2 r2 + p3 r3)`,
     /// the rest one at a time, `q += p r`: four weight rows stream through each pass over
     /// `q`. [`q`](Self::q) adds in the same order, so `q(s, a) == q_all(s)[a]` bit for bit.
+    /// The actions go in blocks of [`Q_BLOCK`] so that a block of `q` stays in the L1 cache
+    /// over all the passes (CRL's 4080 values do not), and the first pass writes
+    /// `0 + (...)` instead of a separate zero fill; each value's sum is the same.
     pub fn q_all(&self, s: &ActiveSet, q: &mut [f64]) {
         let n = self.n_actions.min(q.len());
-        let q = &mut q[..n];
-        q.fill(0.0);
         let (idx4, phi4) = (s.idx.chunks_exact(4), s.phi.chunks_exact(4));
         let (idx1, phi1) = (idx4.remainder(), phi4.remainder());
-        for (j, p) in idx4.zip(phi4) {
-            let (r0, r1, r2, r3) = (
-                self.row(j[0]),
-                self.row(j[1]),
-                self.row(j[2]),
-                self.row(j[3]),
-            );
-            let (r0, r1, r2, r3) = (&r0[..n], &r1[..n], &r2[..n], &r3[..n]);
-            for i in 0..n {
-                q[i] += (p[0] * r0[i] + p[1] * r1[i]) + (p[2] * r2[i] + p[3] * r3[i]);
+        for (b, qb) in q[..n].chunks_mut(Q_BLOCK).enumerate() {
+            let lo = b * Q_BLOCK;
+            let m = qb.len();
+            let row = |j: u32| &self.row(j)[lo..lo + m];
+            let mut first = true;
+            for (j, p) in idx4.clone().zip(phi4.clone()) {
+                let (r0, r1, r2, r3) = (row(j[0]), row(j[1]), row(j[2]), row(j[3]));
+                let group =
+                    |i: usize| (p[0] * r0[i] + p[1] * r1[i]) + (p[2] * r2[i] + p[3] * r3[i]);
+                if first {
+                    for (i, v) in qb.iter_mut().enumerate() {
+                        *v = 0.0 + group(i);
+                    }
+                    first = false;
+                } else {
+                    for (i, v) in qb.iter_mut().enumerate() {
+                        *v += group(i);
+                    }
+                }
             }
-        }
-        for (&j, &p) in idx1.iter().zip(phi1) {
-            axpy(q, p, &self.row(j)[..n]);
+            if first {
+                qb.fill(0.0);
+            }
+            for (&j, &p) in idx1.iter().zip(phi1) {
+                axpy(qb, p, row(j));
+            }
         }
     }
 
@@ -250,21 +263,27 @@ impl Learner {
     pub fn update(&mut self, s: &ActiveSet, a: usize, r: f64, next_q: Option<f64>) -> f64 {
         let p = self.params;
         let delta = r + next_q.map_or(0.0, |q| p.gamma * q) - self.q(s, a);
-        let scale = if p.raw_trace_activations { s.norm } else { 1.0 };
-        for (&j, &phi) in s.idx.iter().zip(&s.phi) {
-            let phi = phi * scale;
-            if phi >= p.trace_min {
-                self.traces.visit(j, a as u32, phi, p.trace);
-            }
-        }
+        let visit = Visit {
+            idx: &s.idx,
+            phi: &s.phi,
+            scale: if p.raw_trace_activations { s.norm } else { 1.0 },
+            action: a as u32,
+            kind: p.trace,
+        };
         let step = if delta.is_finite() {
             self.factor * p.alpha * delta
         } else {
             0.0
         };
         let decay = p.gamma * p.lambda;
-        self.traces
-            .apply_and_decay(&mut self.weights, self.n_actions, step, decay, p.trace_min);
+        self.traces.step(
+            visit,
+            &mut self.weights,
+            self.n_actions,
+            step,
+            decay,
+            p.trace_min,
+        );
         self.advance_factor();
         delta
     }
@@ -274,6 +293,9 @@ impl Learner {
         (self.weights.capacity() * 8, self.traces.memory_bytes())
     }
 }
+
+/// Actions per block of [`Learner::q_all`]: 512 values are 4 kB of the L1 cache.
+pub const Q_BLOCK: usize = 512;
 
 /// The step factor at an episode's start: `1 / n_actions` under the ramp, else 1.
 fn first_factor(p: &SarsaParams, n_actions: usize) -> f64 {
@@ -300,16 +322,7 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
-/// Index of the largest value, ties broken towards the lowest index (deterministic).
-pub fn argmax(q: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in q.iter().enumerate().skip(1) {
-        if v > q[best] {
-            best = i;
-        }
-    }
-    best
-}
+pub use crate::scan::argmax;
 
 #[cfg(test)]
 mod tests {

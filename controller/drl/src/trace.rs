@@ -1,16 +1,21 @@
 //! Sparse eligibility traces: a list of `(feature, action, value)` entries.
 //!
-//! Entries of one feature are chained through a per-feature head index, so that finding the
-//! entry of `(feature, action)` costs a walk over the few actions traced on that feature.
-//! Each learning step applies every entry to the weights, decays it by `gamma * lambda`, and
-//! drops it once its magnitude falls below `min` (so no value ever becomes subnormal), in one
-//! pass that also rebuilds the chains. A head is valid only when its stamp equals the current
-//! generation, so starting a new set of chains (each step, or [`Traces::clear`]) is one
-//! increment instead of a pass over the old entries.
+//! One learning step ([`Traces::step`]) visits the state's features with the action taken,
+//! applies every entry to the weights, decays it by `gamma * lambda` and drops it once its
+//! magnitude falls below `min` (so no value ever becomes subnormal), all in one pass over
+//! the entries. The visited features are first marked in a per-feature table (with the
+//! position of their activation); an entry of the visited action looks its feature up there,
+//! takes the activation and clears the mark, and the features still marked after the pass
+//! get new entries at the end. Each entry's arithmetic is exactly the visit-then-apply order
+//! (`e += phi`, `w += step * e`, `e *= decay`), each weight gets one addition, and the
+//! entries keep their order (old ones first, new ones in the state's feature order), so the
+//! pass changes only the work, not the numbers. A mark is valid only when its stamp equals
+//! the current generation, so starting a new set of marks is one increment.
 
 use serde::{Deserialize, Serialize};
 
-const NONE: u32 = u32::MAX;
+/// A stamp no generation takes (generations start at 1): a consumed mark.
+const CONSUMED: u32 = 0;
 
 /// How a visited state-action pair's trace is refreshed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -23,7 +28,7 @@ pub enum TraceKind {
     Replacing,
 }
 
-/// One trace entry.
+/// One trace entry (16 bytes: a step streams through them).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TraceEntry {
     /// Feature index.
@@ -32,7 +37,21 @@ pub struct TraceEntry {
     pub action: u32,
     /// Trace value.
     pub value: f64,
-    next: u32,
+}
+
+/// The visit of one step: the state's active features and the action taken.
+#[derive(Clone, Copy, Debug)]
+pub struct Visit<'a> {
+    /// Active feature indices (distinct, as every feature map gives them).
+    pub idx: &'a [u32],
+    /// Their activations; the trace gets `phi * scale` where that is `>= min`.
+    pub phi: &'a [f64],
+    /// Factor on the activations (the raw activations' `norm`, or 1).
+    pub scale: f64,
+    /// The action taken.
+    pub action: u32,
+    /// Accumulating or replacing.
+    pub kind: TraceKind,
 }
 
 /// Sparse eligibility traces of one learner.
@@ -40,15 +59,15 @@ pub struct TraceEntry {
 /// Equality compares the live entries (feature, action, value, in order) only.
 #[derive(Clone, Debug)]
 pub struct Traces {
-    /// Per feature: `[generation stamp, first entry]`.
-    head: Vec<[u32; 2]>,
+    /// Per feature: `[generation stamp, position in the visit]`.
+    mark: Vec<[u32; 2]>,
     generation: u32,
     entries: Vec<TraceEntry>,
 }
 
 impl PartialEq for Traces {
     fn eq(&self, other: &Self) -> bool {
-        self.head.len() == other.head.len()
+        self.mark.len() == other.mark.len()
             && self.entries.len() == other.entries.len()
             && self.entries.iter().zip(&other.entries).all(|(a, b)| {
                 (a.feature, a.action, a.value.to_bits()) == (b.feature, b.action, b.value.to_bits())
@@ -60,7 +79,7 @@ impl Traces {
     /// Empty traces over `n_features` features.
     pub fn new(n_features: usize) -> Self {
         Self {
-            head: vec![[0, NONE]; n_features],
+            mark: vec![[CONSUMED, 0]; n_features],
             generation: 1,
             entries: Vec::new(),
         }
@@ -81,59 +100,118 @@ impl Traces {
         self.entries.is_empty()
     }
 
-    /// Bytes held (index plus entry capacity).
+    /// Bytes held (marks plus entry capacity).
     pub fn memory_bytes(&self) -> usize {
-        self.head.capacity() * std::mem::size_of::<[u32; 2]>()
+        self.mark.capacity() * std::mem::size_of::<[u32; 2]>()
             + self.entries.capacity() * std::mem::size_of::<TraceEntry>()
     }
 
-    /// Invalidates every head (a new generation).
+    /// Invalidates every mark (a new generation).
     fn new_generation(&mut self) {
         if self.generation == u32::MAX {
-            self.head.iter_mut().for_each(|h| *h = [0, NONE]);
-            self.generation = 0;
+            self.mark.iter_mut().for_each(|m| *m = [CONSUMED, 0]);
+            self.generation = CONSUMED;
         }
         self.generation += 1;
     }
 
-    /// First entry of `feature`'s chain.
-    fn first(&self, feature: u32) -> u32 {
-        let [g, i] = self.head[feature as usize];
-        if g == self.generation {
-            i
-        } else {
-            NONE
-        }
-    }
-
     /// Removes every entry.
     pub fn clear(&mut self) {
-        self.new_generation();
         self.entries.clear();
     }
 
-    /// Refreshes the trace of `(feature, action)` with `phi` according to `kind`.
+    /// Refreshes the trace of `(feature, action)` with `phi` according to `kind` (a linear
+    /// search: for tests and snapshot restore; a learning step uses [`step`](Self::step)).
     pub fn visit(&mut self, feature: u32, action: u32, phi: f64, kind: TraceKind) {
-        let first = self.first(feature);
-        let mut i = first;
-        while i != NONE {
-            let e = &mut self.entries[i as usize];
-            if e.action == action {
-                match kind {
-                    TraceKind::Accumulating => e.value += phi,
-                    TraceKind::Replacing => e.value = phi,
-                }
-                return;
-            }
-            i = e.next;
+        match self
+            .entries
+            .iter_mut()
+            .find(|e| e.feature == feature && e.action == action)
+        {
+            Some(e) => match kind {
+                TraceKind::Accumulating => e.value += phi,
+                TraceKind::Replacing => e.value = phi,
+            },
+            None => self.entries.push(TraceEntry {
+                feature,
+                action,
+                value: phi,
+            }),
         }
-        self.head[feature as usize] = [self.generation, self.entries.len() as u32];
-        self.entries.push(TraceEntry {
-            feature,
-            action,
-            value: phi,
-            next: first,
-        });
+    }
+
+    /// One learning step: [`visit`](Self::visit) every feature of `v` whose `phi * scale`
+    /// is `>= min` with `v.action`, then `w[j * n_actions + a] += step * e(j, a)` for every
+    /// entry, then `e *= decay`, dropping entries whose magnitude falls below `min`; in one
+    /// pass over the entries (module doc).
+    pub fn step(
+        &mut self,
+        v: Visit<'_>,
+        weights: &mut [f64],
+        n_actions: usize,
+        step: f64,
+        decay: f64,
+        min: f64,
+    ) {
+        self.new_generation();
+        let g = self.generation;
+        let mut repeated = false;
+        for (k, (&j, &p)) in v.idx.iter().zip(v.phi).enumerate() {
+            if p * v.scale >= min {
+                let m = &mut self.mark[j as usize];
+                repeated |= m[0] == g;
+                *m = [g, k as u32];
+            }
+        }
+        if repeated {
+            // A feature listed twice (no feature map does it): visit one by one.
+            for (&j, &p) in v.idx.iter().zip(v.phi) {
+                let p = p * v.scale;
+                if p >= min {
+                    self.visit(j, v.action, p, v.kind);
+                }
+            }
+            self.apply_and_decay(weights, n_actions, step, decay, min);
+            return;
+        }
+        let (mark, phi, scale, action, kind) =
+            (&mut self.mark[..], v.phi, v.scale, v.action, v.kind);
+        let refresh = |e: &mut TraceEntry| {
+            if e.action == action {
+                let m = &mut mark[e.feature as usize];
+                if m[0] == g {
+                    let p = phi[m[1] as usize] * scale;
+                    match kind {
+                        TraceKind::Accumulating => e.value += p,
+                        TraceKind::Replacing => e.value = p,
+                    }
+                    m[0] = CONSUMED;
+                }
+            }
+        };
+        let pass = Pass {
+            n_actions,
+            step,
+            decay,
+            min,
+        };
+        pass.run(&mut self.entries, weights, refresh);
+        let a = v.action as usize;
+        for (&j, &p) in v.idx.iter().zip(v.phi) {
+            if self.mark[j as usize][0] != g {
+                continue;
+            }
+            let p = p * v.scale;
+            weights[j as usize * n_actions + a] += step * p;
+            let value = p * decay;
+            if value.abs() >= min {
+                self.entries.push(TraceEntry {
+                    feature: j,
+                    action: v.action,
+                    value,
+                });
+            }
+        }
     }
 
     /// `w[j * n_actions + a] += step * e(j, a)` for every entry, then `e *= decay`, dropping
@@ -146,22 +224,13 @@ impl Traces {
         decay: f64,
         min: f64,
     ) {
-        self.new_generation();
-        let generation = self.generation;
-        let mut kept = 0;
-        for i in 0..self.entries.len() {
-            let mut e = self.entries[i];
-            weights[e.feature as usize * n_actions + e.action as usize] += step * e.value;
-            e.value *= decay;
-            if e.value.abs() >= min {
-                let h = &mut self.head[e.feature as usize];
-                e.next = if h[0] == generation { h[1] } else { NONE };
-                *h = [generation, kept as u32];
-                self.entries[kept] = e;
-                kept += 1;
-            }
-        }
-        self.entries.truncate(kept);
+        let pass = Pass {
+            n_actions,
+            step,
+            decay,
+            min,
+        };
+        pass.run(&mut self.entries, weights, |_| {});
     }
 
     /// Rebuilds traces from `(feature, action, value)` triples (snapshot restore); `None` if an
@@ -172,17 +241,58 @@ impl Traces {
         triples: &[(u32, u32, f64)],
     ) -> Option<Self> {
         let mut t = Self::new(n_features);
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triples.len());
         for &(f, a, v) in triples {
             if f as usize >= n_features || a as usize >= n_actions || !v.is_finite() {
                 return None;
             }
-            let before = t.len();
-            t.visit(f, a, v, TraceKind::Replacing);
-            if t.len() == before {
-                return None;
-            }
+            pairs.push((f, a));
+            t.entries.push(TraceEntry {
+                feature: f,
+                action: a,
+                value: v,
+            });
+        }
+        pairs.sort_unstable();
+        if pairs.windows(2).any(|w| w[0] == w[1]) {
+            return None;
         }
         Some(t)
+    }
+}
+
+/// The constants of one pass over the entries.
+#[derive(Clone, Copy)]
+struct Pass {
+    n_actions: usize,
+    step: f64,
+    decay: f64,
+    min: f64,
+}
+
+impl Pass {
+    /// `refresh(e)`, then `w += step * e`, `e *= decay`, and `e` kept (in order) while
+    /// `|e| >= min`. A plain loop that compacts in place: `retain_mut` would not inline the
+    /// body (it has two call sites), which cost a third of the step.
+    #[inline(always)]
+    fn run(
+        self,
+        entries: &mut Vec<TraceEntry>,
+        weights: &mut [f64],
+        mut refresh: impl FnMut(&mut TraceEntry),
+    ) {
+        let es = &mut entries[..];
+        let mut kept = 0;
+        for i in 0..es.len() {
+            let mut e = es[i];
+            refresh(&mut e);
+            weights[e.feature as usize * self.n_actions + e.action as usize] += self.step * e.value;
+            e.value *= self.decay;
+            // kept <= i always; the `min` tells the compiler so (no bounds check).
+            es[kept.min(i)] = e;
+            kept += usize::from(e.value.abs() >= self.min);
+        }
+        entries.truncate(kept);
     }
 }
 

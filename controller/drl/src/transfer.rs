@@ -16,7 +16,7 @@ use rand_distr::StandardNormal;
 
 use crate::actions::ActionSet;
 use crate::config::{ExplorationRule, NeashExploit, NeashSpread, Scheme};
-use crate::sarsa::argmax;
+use crate::scan::{argmax, nth_tie, top_ties};
 
 /// The random numbers of one selection.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -111,26 +111,11 @@ pub struct Choice {
 /// Index of the largest value; ties drawn uniformly from `rng` when `random_ties` (one draw,
 /// only when there is a tie), else the lowest index.
 pub fn greedy(q: &[f64], random_ties: bool, rng: &mut ChaCha8Rng) -> usize {
-    if !random_ties {
-        return argmax(q);
-    }
-    let (mut best, mut ties) = (0, 1);
-    for (i, &v) in q.iter().enumerate().skip(1) {
-        if v > q[best] {
-            (best, ties) = (i, 1);
-        } else if v == q[best] {
-            ties += 1;
-        }
-    }
-    if ties == 1 {
+    let (best, ties) = top_ties(q);
+    if !random_ties || ties == 1 {
         return best;
     }
-    let (top, k) = (q[best], rng.gen_range(0..ties));
-    q.iter()
-        .enumerate()
-        .filter(|(_, &v)| v == top)
-        .nth(k)
-        .map_or(best, |(i, _)| i)
+    nth_tie(q, best, rng.gen_range(0..ties))
 }
 
 /// Softmax over `q` at temperature `tau`: the action where the cumulative distribution of
