@@ -114,7 +114,7 @@ impl Learner {
             params,
             n_features,
             n_actions,
-            weights: vec![params.initial_q; n_features * n_actions],
+            weights: written(params.initial_q, n_features * n_actions),
             traces: Traces::new(n_features),
             factor: first_factor(&params, n_actions),
         }
@@ -210,6 +210,25 @@ impl Learner {
     /// over all the passes (CRL's 4080 values do not), and the first pass writes
     /// `0 + (...)` instead of a separate zero fill; each value's sum is the same.
     pub fn q_all(&self, s: &ActiveSet, q: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.n_actions >= AVX2_ACTIONS && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked on the line above).
+            return unsafe { self.q_all_avx2(s, q) };
+        }
+        self.q_all_impl(s, q)
+    }
+
+    /// [`q_all`](Self::q_all) compiled for AVX2: four lanes instead of SSE2's two. The
+    /// same adds and multiplies in the same order per value (Rust never fuses a multiply
+    /// and an add), so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn q_all_avx2(&self, s: &ActiveSet, q: &mut [f64]) {
+        self.q_all_impl(s, q)
+    }
+
+    #[inline(always)]
+    fn q_all_impl(&self, s: &ActiveSet, q: &mut [f64]) {
         let n = self.n_actions.min(q.len());
         let (idx4, phi4) = (s.idx.chunks_exact(4), s.phi.chunks_exact(4));
         let (idx1, phi1) = (idx4.remainder(), phi4.remainder());
@@ -306,7 +325,23 @@ fn first_factor(p: &SarsaParams, n_actions: usize) -> f64 {
     }
 }
 
+/// `n` copies of `v`, every page written now. `vec![0.0; n]` would map untouched zero
+/// pages, and a learner would then take a page fault on the first read and another on the
+/// first write of each 4 kB of weights during its first episodes (CRL's 70 MB: about 17,000
+/// read faults and 17,000 write faults, most of its early steps' time); one pass now costs
+/// less.
+fn written(v: f64, n: usize) -> Vec<f64> {
+    let mut w = Vec::with_capacity(n);
+    w.resize(n, v);
+    w
+}
+
+/// Learners with at least this many actions take the AVX2 [`Learner::q_all`] (CRL's 4080;
+/// DRL's 16 gain nothing from the dispatch).
+const AVX2_ACTIONS: usize = 64;
+
 /// `y += a x` over `min(y.len(), x.len())` entries, four lanes at a time (vectorised).
+#[inline(always)]
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     let n = y.len().min(x.len());
     let (y, x) = (&mut y[..n], &x[..n]);
