@@ -279,13 +279,14 @@ fn sample(
     t: f64,
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
-    write!(out, "{t}")?;
+    write_real(out, t)?;
     for (_, vr, ty) in outputs {
         match ty {
             VarType::Real => {
                 let mut x = [0.0];
                 inst.get_real(&[*vr], &mut x)?;
-                write!(out, ",{}", x[0])?;
+                write!(out, ",")?;
+                write_real(out, x[0])?;
             }
             VarType::Integer => {
                 let mut x = [0];
@@ -305,4 +306,118 @@ fn sample(
     }
     writeln!(out)?;
     Ok(())
+}
+
+/// Writes `x` as the shortest decimal that reads back to the same double: Rust's shortest
+/// round-trip digits (the same for `{}` and `{:e}`), placed plainly (`0.25`, `1500`) or with
+/// an exponent (`2.2250738585072014e-308`, `1e-7`, `1e300`), whichever is shorter, plainly
+/// on a tie. `{}` alone never uses an exponent: the smallest normal double took 326
+/// characters. Zero, infinities and NaN as `{}` writes them.
+pub fn write_real(out: &mut impl Write, x: f64) -> std::io::Result<()> {
+    if x == 0.0 || !x.is_finite() {
+        return write!(out, "{x}");
+    }
+    let mut buf = Exp::default();
+    std::fmt::Write::write_fmt(&mut buf, format_args!("{x:e}")).expect("25 bytes hold a double");
+    let text = &buf.bytes[..buf.len];
+    let e_at = text.iter().position(|&b| b == b'e').expect("an exponent");
+    let (mantissa, exponent) = (&text[..e_at], &text[e_at..]);
+    let negative = mantissa[0] == b'-';
+    let digits: Vec<u8> = mantissa
+        .iter()
+        .copied()
+        .filter(u8::is_ascii_digit)
+        .collect();
+    let e: i32 = std::str::from_utf8(&exponent[1..])
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .expect("an integer exponent");
+    let n = digits.len() as i32;
+    // Plain: d.ddd shifted by e; leading "0." and zeros below 1, trailing zeros above.
+    let plain = if e >= 0 {
+        (e + 1).max(n) + i32::from(n > e + 1)
+    } else {
+        1 + 1 + (-e - 1) + n
+    };
+    if plain > text.len() as i32 - i32::from(negative) {
+        return out.write_all(text);
+    }
+    write!(out, "{x}")
+}
+
+/// A stack buffer for one `{:e}` double (at most 24 bytes: `-d.dddddddddddddddde-308`).
+struct Exp {
+    bytes: [u8; 32],
+    len: usize,
+}
+
+impl Default for Exp {
+    fn default() -> Self {
+        Exp {
+            bytes: [0; 32],
+            len: 0,
+        }
+    }
+}
+
+impl std::fmt::Write for Exp {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let end = self.len + s.len();
+        self.bytes
+            .get_mut(self.len..end)
+            .ok_or(std::fmt::Error)?
+            .copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::write_real;
+
+    fn text(x: f64) -> String {
+        let mut v = Vec::new();
+        write_real(&mut v, x).unwrap();
+        String::from_utf8(v).unwrap()
+    }
+
+    /// The shorter of the two forms, and always the same double back.
+    #[test]
+    fn shortest_text_that_reads_back() {
+        let cases = [
+            (0.25, "0.25"),
+            (1500.0, "1500"),
+            (-0.1, "-0.1"),
+            (1e-7, "1e-7"),
+            (0.001, "1e-3"),
+            (0.01, "0.01"),
+            (1e-5, "1e-5"),
+            (123456.0, "123456"),
+            (1e21, "1e21"),
+            (1.5e300, "1.5e300"),
+            (f64::MIN_POSITIVE, "2.2250738585072014e-308"),
+            (-5e-324, "-5e-324"),
+            (0.0, "0"),
+            (-0.0, "-0"),
+            (f64::INFINITY, "inf"),
+        ];
+        for (x, want) in cases {
+            assert_eq!(text(x), want, "{x:e}");
+        }
+        assert_eq!(text(f64::NAN), "NaN");
+        let mut bits = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..100_000 {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            let x = f64::from_bits(bits);
+            if !x.is_finite() {
+                continue;
+            }
+            let t = text(x);
+            assert_eq!(t.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{t}");
+            assert!(t.len() <= format!("{x}").len().min(format!("{x:e}").len()));
+        }
+    }
 }
