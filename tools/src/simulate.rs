@@ -323,16 +323,11 @@ pub fn write_real(out: &mut impl Write, x: f64) -> std::io::Result<()> {
     let e_at = text.iter().position(|&b| b == b'e').expect("an exponent");
     let (mantissa, exponent) = (&text[..e_at], &text[e_at..]);
     let negative = mantissa[0] == b'-';
-    let digits: Vec<u8> = mantissa
-        .iter()
-        .copied()
-        .filter(u8::is_ascii_digit)
-        .collect();
     let e: i32 = std::str::from_utf8(&exponent[1..])
         .ok()
         .and_then(|s| s.parse().ok())
         .expect("an integer exponent");
-    let n = digits.len() as i32;
+    let n = mantissa.iter().filter(|b| b.is_ascii_digit()).count() as i32;
     // Plain: d.ddd shifted by e; leading "0." and zeros below 1, trailing zeros above.
     let plain = if e >= 0 {
         (e + 1).max(n) + i32::from(n > e + 1)
@@ -346,18 +341,10 @@ pub fn write_real(out: &mut impl Write, x: f64) -> std::io::Result<()> {
 }
 
 /// A stack buffer for one `{:e}` double (at most 24 bytes: `-d.dddddddddddddddde-308`).
+#[derive(Default)]
 struct Exp {
     bytes: [u8; 32],
     len: usize,
-}
-
-impl Default for Exp {
-    fn default() -> Self {
-        Exp {
-            bytes: [0; 32],
-            len: 0,
-        }
-    }
 }
 
 impl std::fmt::Write for Exp {
