@@ -21,6 +21,8 @@ pub struct BenchReport {
     pub drl_step_us: f64,
     /// Median DRL+NeASh kicking step, us.
     pub drl_neash_step_us: f64,
+    /// Median DRL+CoSh kicking step, us.
+    pub drl_cosh_step_us: f64,
     /// Median CRL kicking step (4080 joint actions), us.
     pub crl_step_us: f64,
     /// crl_step_us / drl_step_us.
@@ -141,6 +143,7 @@ fn controller_steps(slave: &mut dyn Slave, steps: usize) -> anyhow::Result<f64> 
 pub fn measure(steps: usize, bridge: bool) -> anyhow::Result<BenchReport> {
     let (drl_step_us, drl_memory_mb, _) = learner(Scheme::Ind, steps)?;
     let (drl_neash_step_us, ..) = learner(Scheme::NeASh, steps)?;
+    let (drl_cosh_step_us, ..) = learner(Scheme::CoSh, steps)?;
     let (crl_step_us, crl_memory_mb, crl_weights_mb) = learner(Scheme::Crl, (steps / 10).max(500))?;
     let plant_step_us = plant_step(steps)?;
     let mut native = NativeInstance::<ControllerModel>::new("bench-native", None)?;
@@ -172,6 +175,7 @@ pub fn measure(steps: usize, bridge: bool) -> anyhow::Result<BenchReport> {
     Ok(BenchReport {
         drl_step_us,
         drl_neash_step_us,
+        drl_cosh_step_us,
         crl_step_us,
         crl_over_drl: crl_step_us / drl_step_us,
         drl_memory_mb,
@@ -208,6 +212,7 @@ pub fn bench(json: bool, steps: usize, bridge: bool) -> anyhow::Result<()> {
         r.drl_step_us
     );
     println!("  DRL step (NeASh)        {:>10.3} us", r.drl_neash_step_us);
+    println!("  DRL step (CoSh)         {:>10.3} us", r.drl_cosh_step_us);
     println!(
         "  CRL step                {:>10.3} us   paper 304720 us",
         r.crl_step_us

@@ -288,8 +288,8 @@ impl Pass {
             refresh(&mut e);
             weights[e.feature as usize * self.n_actions + e.action as usize] += self.step * e.value;
             e.value *= self.decay;
-            // kept <= i always; the `min` tells the compiler so (no bounds check).
-            es[kept.min(i)] = e;
+            es[kept] = e; // kept <= i: in place, or moved down over a dropped entry
+
             kept += usize::from(e.value.abs() >= self.min);
         }
         entries.truncate(kept);
