@@ -192,9 +192,10 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
         write!(out, ",{name}")?;
     }
     writeln!(out)?;
+    let mut cols = Columns::new(&outputs);
     let grid = Grid::new(args.start_time, args.stop_time, h);
     let mut t = args.start_time;
-    sample(&mut inst, &outputs, t, &mut out)?;
+    sample(&mut inst, &mut cols, t, &mut out)?;
     for k in 1..=grid.points() {
         if let Some(i) = &inputs {
             i.apply(&mut inst, t)?;
@@ -210,11 +211,11 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             eprintln!(
                 "the FMU discarded the step from t = {t} to {next}: it reached t = {reached} {why}"
             );
-            sample(&mut inst, &outputs, reached, &mut out)?;
+            sample(&mut inst, &mut cols, reached, &mut out)?;
             break;
         }
         t = next;
-        sample(&mut inst, &outputs, t, &mut out)?;
+        sample(&mut inst, &mut cols, t, &mut out)?;
     }
     out.flush()?;
     inst.terminate()?;
@@ -272,35 +273,84 @@ fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
+/// The outputs, and per type the value references in column order, so that a row takes one
+/// `fmi2GetReal` (one each for Integer and Boolean) instead of one call per column.
+struct Columns {
+    types: Vec<VarType>,
+    reals: Vec<u32>,
+    ints: Vec<u32>,
+    bools: Vec<u32>,
+    strings: Vec<u32>,
+    r: Vec<f64>,
+    i: Vec<i32>,
+    b: Vec<bool>,
+}
+
+impl Columns {
+    fn new(outputs: &[(String, u32, VarType)]) -> Columns {
+        let of = |ty: VarType| -> Vec<u32> {
+            outputs.iter().filter(|o| o.2 == ty).map(|o| o.1).collect()
+        };
+        let (reals, ints, bools) = (
+            of(VarType::Real),
+            of(VarType::Integer),
+            of(VarType::Boolean),
+        );
+        Columns {
+            types: outputs.iter().map(|o| o.2).collect(),
+            r: vec![0.0; reals.len()],
+            i: vec![0; ints.len()],
+            b: vec![false; bools.len()],
+            strings: of(VarType::String),
+            reals,
+            ints,
+            bools,
+        }
+    }
+}
+
 /// Writes one CSV row of outputs at `t`.
 fn sample(
     inst: &mut dyn Slave,
-    outputs: &[(String, u32, VarType)],
+    cols: &mut Columns,
     t: f64,
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
+    if !cols.reals.is_empty() {
+        inst.get_real(&cols.reals, &mut cols.r)?;
+    }
+    if !cols.ints.is_empty() {
+        inst.get_integer(&cols.ints, &mut cols.i)?;
+    }
+    if !cols.bools.is_empty() {
+        inst.get_boolean(&cols.bools, &mut cols.b)?;
+    }
+    let strings = if cols.strings.is_empty() {
+        Vec::new()
+    } else {
+        inst.get_string(&cols.strings)?
+    };
     write_real(out, t)?;
-    for (_, vr, ty) in outputs {
+    let (mut r, mut i, mut b, mut s) = (0, 0, 0, 0);
+    for ty in &cols.types {
         match ty {
             VarType::Real => {
-                let mut x = [0.0];
-                inst.get_real(&[*vr], &mut x)?;
                 write!(out, ",")?;
-                write_real(out, x[0])?;
+                write_real(out, cols.r[r])?;
+                r += 1;
             }
             VarType::Integer => {
-                let mut x = [0];
-                inst.get_integer(&[*vr], &mut x)?;
-                write!(out, ",{}", x[0])?;
+                write!(out, ",{}", cols.i[i])?;
+                i += 1;
             }
             VarType::Boolean => {
-                let mut x = [false];
-                inst.get_boolean(&[*vr], &mut x)?;
-                write!(out, ",{}", u8::from(x[0]))?;
+                write!(out, ",{}", u8::from(cols.b[b]))?;
+                b += 1;
             }
             VarType::String => {
-                let x = inst.get_string(&[*vr])?;
-                write!(out, ",{}", csv_field(x.first().map_or("", String::as_str)))?;
+                let x = strings.get(s).map_or("", String::as_str);
+                write!(out, ",{}", csv_field(x))?;
+                s += 1;
             }
         }
     }
@@ -327,7 +377,13 @@ pub fn write_real(out: &mut impl Write, x: f64) -> std::io::Result<()> {
         .ok()
         .and_then(|s| s.parse().ok())
         .expect("an integer exponent");
-    let n = mantissa.iter().filter(|b| b.is_ascii_digit()).count() as i32;
+    let mut digits = [0u8; 17];
+    let mut n = 0;
+    for &b in mantissa.iter().filter(|b| b.is_ascii_digit()) {
+        digits[n] = b;
+        n += 1;
+    }
+    let (digits, n) = (&digits[..n], n as i32);
     // Plain: d.ddd shifted by e; leading "0." and zeros below 1, trailing zeros above.
     let plain = if e >= 0 {
         (e + 1).max(n) + i32::from(n > e + 1)
@@ -337,7 +393,31 @@ pub fn write_real(out: &mut impl Write, x: f64) -> std::io::Result<()> {
     if plain > text.len() as i32 - i32::from(negative) {
         return out.write_all(text);
     }
-    write!(out, "{x}")
+    // The plain form from the same digits (what `{}` writes), without formatting again.
+    let mut line = [0u8; 40];
+    let mut k = 0;
+    let mut put = |b: u8| {
+        line[k] = b;
+        k += 1;
+    };
+    if negative {
+        put(b'-');
+    }
+    if e >= 0 {
+        let int = (e + 1) as usize;
+        for i in 0..int.max(digits.len()) {
+            if i == int {
+                put(b'.');
+            }
+            put(digits.get(i).copied().unwrap_or(b'0'));
+        }
+    } else {
+        put(b'0');
+        put(b'.');
+        (0..-e - 1).for_each(|_| put(b'0'));
+        digits.iter().for_each(|&d| put(d));
+    }
+    out.write_all(&line[..k])
 }
 
 /// A stack buffer for one `{:e}` double (at most 24 bytes: `-d.dddddddddddddddde-308`).
@@ -404,7 +484,9 @@ mod tests {
             }
             let t = text(x);
             assert_eq!(t.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{t}");
-            assert!(t.len() <= format!("{x}").len().min(format!("{x:e}").len()));
+            let (plain, exp) = (format!("{x}"), format!("{x:e}"));
+            assert!(t == plain || t == exp, "{t} is neither {plain} nor {exp}");
+            assert!(t.len() <= plain.len().min(exp.len()));
         }
     }
 }
