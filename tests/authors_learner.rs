@@ -127,10 +127,10 @@ fn every_update_equals_theirs_with_the_step_factor() {
         .fold(0.0, f64::max);
     for (row, ours) in log.iter().enumerate() {
         let name = ["vx", "vy", "vth"];
-        for m in 0..3 {
-            let ca = theirs.get(row, &format!("ca_{}", name[m]));
+        for (m, agent) in name.iter().enumerate() {
+            let ca = theirs.get(row, &format!("ca_{agent}"));
             assert!((ours.factor[m] - ca).abs() < 1e-15, "row {row}: factor {m}");
-            let td = theirs.get(row, &format!("td_{}", name[m]));
+            let td = theirs.get(row, &format!("td_{agent}"));
             assert!((ours.td[m] - td).abs() <= 1e-9 * top, "row {row}: td {m}");
         }
         for (ours, col) in [
