@@ -342,4 +342,45 @@ mod tests {
         }
         assert!(t.is_empty());
     }
+
+    /// The one-pass step against visiting one feature at a time and then applying: the
+    /// same entries in the same order and the same weights, bit for bit, over random steps of
+    /// both kinds (a feature listed twice takes the slow path, also checked).
+    #[test]
+    fn step_equals_visit_then_apply() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (nf, na) = (40, 5);
+        for kind in [TraceKind::Accumulating, TraceKind::Replacing] {
+            let (mut fast, mut slow) = (Traces::new(nf), Traces::new(nf));
+            let (mut wf, mut ws) = (vec![0.0; nf * na], vec![0.0; nf * na]);
+            for t in 0..2000 {
+                let mut idx: Vec<u32> = (0..rng.gen_range(0..12))
+                    .map(|_| rng.gen_range(0..nf as u32))
+                    .collect();
+                if t % 50 != 0 {
+                    idx.sort_unstable();
+                    idx.dedup();
+                }
+                let phi: Vec<f64> = idx.iter().map(|_| rng.gen_range(0.0..0.5)).collect();
+                let v = Visit {
+                    idx: &idx,
+                    phi: &phi,
+                    scale: 1.7,
+                    action: rng.gen_range(0..na as u32),
+                    kind,
+                };
+                let step = rng.gen_range(-1.0..1.0);
+                fast.step(v, &mut wf, na, step, 0.8, 1e-3);
+                for (&j, &p) in idx.iter().zip(&phi) {
+                    if p * 1.7 >= 1e-3 {
+                        slow.visit(j, v.action, p * 1.7, kind);
+                    }
+                }
+                slow.apply_and_decay(&mut ws, na, step, 0.8, 1e-3);
+                assert_eq!(fast, slow, "step {t}");
+                assert!(wf.iter().zip(&ws).all(|(a, b)| a.to_bits() == b.to_bits()));
+            }
+        }
+    }
 }
