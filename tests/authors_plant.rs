@@ -139,7 +139,7 @@ fn hq_continuous_reproduces_every_row_of_their_simulator() {
     reproduces("hq-continuous", actor);
 }
 
-/// `naodrl rollout` writes their columns, and its rows read back as what the library rolled.
+/// `naodrl rollout` writes their columns, and every cell of both files equals theirs.
 #[test]
 fn the_rollout_command_writes_their_columns() {
     let s = Scratch::new();
@@ -167,12 +167,56 @@ fn the_rollout_command_writes_their_columns() {
         assert_eq!(ours.lines().next(), theirs.lines().next(), "{name}: header");
         assert_eq!(ours.lines().count(), theirs.lines().count(), "{name}: rows");
     }
-    let ours = crate::reference_data::read(&out.join("episodes.csv"));
-    let theirs = table("kicking/hq-grid-episodes.csv");
-    for i in 0..theirs.len() {
-        for col in ["goal", "steps", "contact_step"] {
-            assert_eq!(ours.get(i, col), theirs.get(i, col), "row {i}: {col}");
+    // Every cell of both files against theirs: the same columns, order and frame.
+    for (name, exact) in [
+        ("episodes.csv", &["id", "goal", "steps", "contact_step"][..]),
+        ("trajectories.csv", &["id", "step"][..]),
+    ] {
+        let ours = crate::reference_data::read(&out.join(name));
+        let theirs = table(&format!("kicking/hq-grid-{name}"));
+        let header: Vec<String> = std::fs::read_to_string(out.join(name))
+            .expect("written")
+            .lines()
+            .next()
+            .expect("a header")
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        for i in 0..theirs.len() {
+            for col in &header {
+                if col == "end" {
+                    assert_eq!(ours.text(i, col), theirs.text(i, col), "{name} row {i}");
+                    continue;
+                }
+                let (a, b) = (ours.get(i, col), theirs.get(i, col));
+                if exact.contains(&col.as_str()) || (a.is_nan() && b.is_nan()) {
+                    assert!(
+                        a == b || (a.is_nan() && b.is_nan()),
+                        "{name} row {i}: {col}"
+                    );
+                    continue;
+                }
+                let angle = matches!(
+                    col.as_str(),
+                    "rth" | "vth" | "gamma" | "phi" | "robot_theta"
+                );
+                let tol = if col == "return" {
+                    1e-9 * b.abs().max(1.0)
+                } else if angle {
+                    1e-9
+                } else {
+                    1e-6
+                };
+                let diff = if matches!(col.as_str(), "rth" | "robot_theta") {
+                    wrap_deg(a - b)
+                } else {
+                    a - b
+                };
+                assert!(
+                    diff.abs() <= tol,
+                    "{name} row {i}: {col} ours {a} theirs {b}"
+                );
+            }
         }
-        assert_eq!(ours.text(i, "end"), theirs.text(i, "end"), "row {i}");
     }
 }

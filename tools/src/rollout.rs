@@ -289,7 +289,16 @@ pub fn read_starts(path: &Path) -> anyhow::Result<Vec<Start>> {
             Ok(v)
         };
         let id = match cid {
-            Some(c) => num(c, "id")? as u64,
+            Some(c) => {
+                let text = rec.get(c).unwrap_or("").trim();
+                text.parse().with_context(|| {
+                    format!(
+                        "{}: row {}: id = {text:?} is not a whole number",
+                        path.display(),
+                        i + 1
+                    )
+                })?
+            }
             None => i as u64,
         };
         starts.push(Start {

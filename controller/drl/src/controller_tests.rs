@@ -155,6 +155,21 @@ fn policy_round_trip_and_rejections() {
         c.load_policy(&newer),
         Err(PolicyError::Version { found: 4 })
     ));
+    // A version 2 policy (before the step factor) has this layout and still loads; a version
+    // 2 snapshot does not.
+    let mut v2 = bytes.clone();
+    v2[8] = 2;
+    let end = v2.len() - 8;
+    let sum = crate::policy_file::fnv1a64(&v2[..end]);
+    v2[end..].copy_from_slice(&sum.to_le_bytes());
+    c.load_policy(&v2).unwrap();
+    assert_eq!(c.weights(), a.weights());
+    let mut snap = a.snapshot();
+    snap[8] = 2;
+    assert!(matches!(
+        c.restore(&snap),
+        Err(PolicyError::Version { found: 2 })
+    ));
     // A version 1 file (before draw sharing, softmax, NeASh and raw-trace settings): a
     // clear refusal, not a misread.
     let mut old = bytes.clone();

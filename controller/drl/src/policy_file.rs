@@ -5,9 +5,10 @@
 //! ```text
 //! offset  size  field
 //! 0       8     magic: b"NAODRLPF" (policy) or b"NAODRLSS" (snapshot)
-//! 8       4     format version, u32 (currently 3; version 2 snapshots lack the step
-//!               factor, version 1 files the draw sharing, exploration rule, NeASh and
-//!               raw-trace settings and the pending set's `norm`: both are refused)
+//! 8       4     format version, u32 (currently 3; a version 2 policy reads as it is, the
+//!               configuration's newer settings at their defaults; version 2 snapshots lack
+//!               the step factor and version 1 files the draw sharing, exploration rule, NeASh
+//!               and raw-trace settings and the pending set's `norm`: both are refused)
 //! 12      8     body length B, u64
 //! 20      B     body
 //! 20+B    8     FNV-1a 64 of bytes [0, 20+B), u64
@@ -39,6 +40,8 @@ pub const POLICY_MAGIC: [u8; 8] = *b"NAODRLPF";
 pub const SNAPSHOT_MAGIC: [u8; 8] = *b"NAODRLSS";
 /// Format version written and read.
 pub const FORMAT_VERSION: u32 = 3;
+/// The oldest policy (not snapshot) format still read: its layout is this one's.
+pub const OLDEST_POLICY_VERSION: u32 = 2;
 const HEADER: usize = 20;
 
 /// Why a policy file or snapshot cannot be used.
@@ -320,7 +323,8 @@ fn unframe(bytes: &[u8], magic: [u8; 8]) -> Result<&[u8], PolicyError> {
         });
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if version != FORMAT_VERSION {
+    let older_policy = magic == POLICY_MAGIC && version == OLDEST_POLICY_VERSION;
+    if version != FORMAT_VERSION && !older_policy {
         return Err(PolicyError::Version { found: version });
     }
     let body = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));

@@ -140,9 +140,15 @@ impl LinearSource {
         g.apply(Vector3::new(o[0], o[1], o[2]))
     }
 
-    /// True when every number is finite.
+    /// True when every number is finite (and every input clip a finite `[min, max]` with
+    /// `min <= max`, which the clip needs).
     pub fn is_finite(&self) -> bool {
-        self.default.is_finite()
+        let clip_ok = self.input_clip.is_none_or(|c| {
+            c.iter()
+                .all(|[lo, hi]| lo.is_finite() && hi.is_finite() && lo <= hi)
+        });
+        clip_ok
+            && self.default.is_finite()
             && self
                 .branches
                 .iter()
@@ -202,6 +208,16 @@ impl LinearSource {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_reversed_or_nan_input_clip_is_not_a_valid_source() {
+        let mut s = LinearSource::kicking_hq();
+        assert!(s.is_finite());
+        s.input_clip = Some([[0.0, 800.0], [70.0, -70.0], [-90.0, 90.0]]);
+        assert!(!s.is_finite());
+        s.input_clip = Some([[0.0, f64::NAN], [-70.0, 70.0], [-90.0, 90.0]]);
+        assert!(!s.is_finite());
+    }
 
     #[test]
     fn kicking_sources() {

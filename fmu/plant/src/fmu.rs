@@ -73,11 +73,12 @@ pub mod vr {
     pub const DONE: BooleanRef = BooleanRef(0);
     /// Output: the last finished kicking episode scored.
     pub const GOAL: BooleanRef = BooleanRef(1);
-    /// Parameter: hold the velocity per 0.25 s walk step (model, off, on).
+    /// Parameter: hold the velocity per 0.25 s walk step (model: keep the configuration's;
+    /// off; on).
     pub const HOLD_WALK_STEP: IntegerRef = IntegerRef(32);
-    /// Parameter: B-Human's perception noise (model, off, on).
+    /// Parameter: B-Human's perception noise (model: keep the configuration's; off; on).
     pub const BHUMAN_PERCEPTION: IntegerRef = IntegerRef(33);
-    /// Parameter: one control period of latency (model, off, on).
+    /// Parameter: one control period of latency (model: keep the configuration's; off; on).
     pub const LATENCY: IntegerRef = IntegerRef(34);
     /// Output: with `done`, the end is a truncation (the learners bootstrap).
     pub const TRUNCATED: BooleanRef = BooleanRef(5);
@@ -496,17 +497,17 @@ impl Model for PlantModel {
             flag(
                 "hold_walk_step",
                 HOLD_WALK_STEP,
-                "hold the velocity per 0.25 s walk step: off, on; model: the config's (off)",
+                "hold the velocity per 0.25 s walk step: off, on; model: keep the config's (off by default)",
             ),
             flag(
                 "bhuman_perception",
                 BHUMAN_PERCEPTION,
-                "B-Human's bearing and distance noise: off, on; model: the config's (off)",
+                "B-Human's bearing and distance noise: off, on; model: keep the config's (off by default)",
             ),
             flag(
                 "latency",
                 LATENCY,
-                "one control period of command latency: off, on; model: the config's (off)",
+                "one control period of command latency: off, on; model: keep the config's (off by default)",
             ),
             param(
                 "goal_half_width",
@@ -620,8 +621,8 @@ impl Model for PlantModel {
                 .min(0.0)
                 .max(1000.0)
                 .description(
-                    "walk substeps per control period (contact tests per period); 0: the \
-                     model's (eq2 4, authors-2d 1)",
+                    "walk substeps per control period (contact tests per period; soccer \
+                     tasks); 0: the model's (kicking eq2 4, authors-2d 1) or the config's",
                 ),
             choice(
                 "reward",

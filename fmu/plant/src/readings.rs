@@ -167,7 +167,9 @@ impl Readings<'_> {
                 }
             }
             TaskConfig::MountainCar3d(_) if *self != Readings::default() => {
-                return Err("the soccer readings do not apply to the mountain car".into());
+                return Err(
+                    "the soccer readings and substeps do not apply to the mountain car".into(),
+                );
             }
             TaskConfig::MountainCar3d(_) => {}
         }

@@ -105,7 +105,13 @@ class Agent:
         self.ball_stamp = None
         log(f"NAOqi up at {self.a.url}: awake, StandInit; moveToward 1.0 = "
             f"{self.vmax[0]:.0f} mm/s, {self.vmax[1]:.0f} mm/s, {self.vmax[2]:.0f} deg/s")
-        self.new_episode(self.robot.poll().get(naoqi.START_KEY), ended=self.sent_in_episode > 0)
+        try:
+            # NAOqi may go again between the handshake and the first poll: reconnect, as
+            # anywhere else, rather than let the loss escape the loop.
+            self.new_episode(self.robot.poll().get(naoqi.START_KEY),
+                             ended=self.sent_in_episode > 0)
+        except naoqi.NaoqiLost as e:
+            self.lost(e)
 
     def lost(self, e):
         self.c["naoqi_lost"] += 1

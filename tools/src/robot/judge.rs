@@ -43,6 +43,9 @@ pub enum Judged {
         reward: f64,
         /// The episode ended at this state.
         done: bool,
+        /// With `done`: the end is a truncation, so the last update bootstraps (the plant's
+        /// `KickingParams::truncates` of the end's cause).
+        truncated: bool,
     },
     /// Do not step the learner; command zero (the ball rolls, or the episode is over).
     Hold,
@@ -146,6 +149,16 @@ impl KickJudge {
         )
     }
 
+    /// Forgets the episode under way: after an interruption (the ball out of sight, the link
+    /// down, a robot restarted) the next state starts the judging afresh, and a roll that was
+    /// being watched is dropped rather than scored on a ball seen across the gap.
+    pub fn interrupt(&mut self) {
+        self.episode = None;
+        self.steps = 0;
+        self.last_ball = None;
+        self.phase = Phase::Approach;
+    }
+
     /// Judges a state with the ball in sight.
     pub fn judge(&mut self, s: &RobotState) -> Judged {
         if self.episode != Some(s.episode) {
@@ -205,7 +218,13 @@ impl KickJudge {
             self.counters.other_ends += 1;
             self.phase = Phase::Ended;
         }
-        Judged::Step { reward, done }
+        // The robot's own end (a fall, a chest press) is terminal; a task end as the plant.
+        let truncated = end.is_some_and(|e| self.params.truncates(e));
+        Judged::Step {
+            reward,
+            done,
+            truncated,
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -233,11 +252,23 @@ impl KickJudge {
         {
             // Out, or on the boundary where the plant's closed-form roll leaves it.
             Some(EndCause::Wide)
-        } else if still >= STILL_STATES || states + 1 >= MAX_ROLL_STATES || s.done {
+        } else if still >= STILL_STATES || states + 1 >= MAX_ROLL_STATES {
             Some(EndCause::Stopped)
         } else {
             None
         };
+        if s.done && end.is_none() {
+            // The robot ended the episode while the ball rolled (a fall, a chest press): not
+            // a kick's outcome, an ordinary terminal end with the period's reward.
+            self.counters.other_ends += 1;
+            self.phase = Phase::Ended;
+            let reward = self.params.period_reward(obs, &ball, &self.field);
+            return Judged::Step {
+                reward,
+                done: true,
+                truncated: false,
+            };
+        }
         let Some(end) = end else {
             self.phase = Phase::Rolling {
                 kick,
@@ -272,7 +303,11 @@ impl KickJudge {
             reward,
             ball: [ball.x, ball.y],
         });
-        Judged::Step { reward, done: true }
+        Judged::Step {
+            reward,
+            done: true,
+            truncated: self.params.truncates(end),
+        }
     }
 }
 
@@ -301,11 +336,37 @@ mod tests {
     }
 
     #[test]
+    fn the_timeout_bootstraps_and_an_interruption_starts_afresh() {
+        let mut j = KickJudge::kicking(0.2);
+        let s = state(0, [2000.0, 0.0, 0.0], [3000.0, 0.0]);
+        // 200 s at 0.2 s a period: the 1000th state is the timeout, a truncation (eq2).
+        for k in 1..1000 {
+            assert!(
+                matches!(j.judge(&s), Judged::Step { done: false, .. }),
+                "state {k}"
+            );
+        }
+        assert!(matches!(
+            j.judge(&s),
+            Judged::Step {
+                done: true,
+                truncated: true,
+                ..
+            }
+        ));
+        assert_eq!(j.judge(&s), Judged::Hold, "over until the episode moves");
+        // A restarted robot counts from episode 0 again: after an interruption the judge
+        // takes it as a fresh episode rather than holding it.
+        j.interrupt();
+        assert!(matches!(j.judge(&s), Judged::Step { done: false, .. }));
+    }
+
+    #[test]
     fn steps_are_the_plants_reward_and_a_goal_is_k() {
         let mut j = KickJudge::kicking(0.2);
         let p = KickingParams::default();
         let s = state(0, [2000.0, 0.0, 0.0], [3000.0, 0.0]);
-        let Judged::Step { reward, done } = j.judge(&s) else {
+        let Judged::Step { reward, done, .. } = j.judge(&s) else {
             panic!("a step")
         };
         let o = Observation {
@@ -324,7 +385,8 @@ mod tests {
             j.judge(&state(0, [2960.0, 0.0, 0.0], [3400.0, 0.0])),
             Judged::Hold
         );
-        let Judged::Step { reward, done } = j.judge(&state(0, [2960.0, 0.0, 0.0], [4500.0, 0.0]))
+        let Judged::Step { reward, done, .. } =
+            j.judge(&state(0, [2960.0, 0.0, 0.0], [4500.0, 0.0]))
         else {
             panic!("the end")
         };
@@ -360,7 +422,7 @@ mod tests {
             assert!(holds < 10, "never ended");
         };
         assert_eq!(holds, STILL_STATES);
-        let Judged::Step { reward, done } = last else {
+        let Judged::Step { reward, done, .. } = last else {
             panic!("stopped")
         };
         let p = KickingParams::default();
@@ -384,7 +446,7 @@ mod tests {
         };
         let p = KickingParams::default();
         let alpha = (-370.0f64).atan2(1499.996).to_degrees().abs();
-        let Judged::Step { reward, done } = end else {
+        let Judged::Step { reward, done, .. } = end else {
             panic!("the end")
         };
         assert!(done && (reward - p.k * (-alpha / p.alpha0).exp()).abs() < 1e-9);
@@ -399,7 +461,7 @@ mod tests {
         assert!(matches!(j.judge(&s), Judged::Step { done: true, .. }));
         // Facing away: |gamma| > 120 is a terminal loss with the failure penalty.
         let s = state(1, [2000.0, 0.0, 180.0], [3000.0, 0.0]);
-        let Judged::Step { reward, done } = j.judge(&s) else {
+        let Judged::Step { reward, done, .. } = j.judge(&s) else {
             panic!("a step")
         };
         let p = KickingParams::default();

@@ -88,13 +88,20 @@ impl Online {
     /// The controller's command for a validated state.
     pub fn command(&mut self, s: &RobotState) -> [f64; 3] {
         let judged;
+        // A robot's own `done` is terminal; the judge says when a task end bootstraps.
+        let mut truncated = false;
         let s = match self.judge.as_mut().map(|j| j.judge(s)) {
             None => s,
             Some(Judged::Hold) => {
                 self.counters.held += 1;
                 return [0.0; 3];
             }
-            Some(Judged::Step { reward, done }) => {
+            Some(Judged::Step {
+                reward,
+                done,
+                truncated: t,
+            }) => {
+                truncated = t;
                 judged = RobotState {
                     reward: [reward; 3],
                     done,
@@ -117,8 +124,7 @@ impl Online {
         self.counters.terminals += u64::from(s.done);
         let rewards = &s.reward[..n];
         let episode = self.controller.episode();
-        // The robot's state says `done` only: every end it reports is terminal.
-        let end = EpisodeEnd::from_flags(s.done, false);
+        let end = EpisodeEnd::from_flags(s.done, truncated);
         let action = self.controller.step(&obs, rewards, end).to_vec();
         let mut out = [0.0; 3];
         out[..action.len().min(3)].copy_from_slice(&action[..action.len().min(3)]);
@@ -150,6 +156,9 @@ impl Online {
             self.counters.interruptions += 1;
         }
         self.controller.interrupt();
+        if let Some(j) = self.judge.as_mut() {
+            j.interrupt();
+        }
         self.last = None;
     }
 }

@@ -94,28 +94,42 @@ impl Allocation {
         for (k, text) in batch.scenarios.iter().enumerate() {
             let n = batch.first + k;
             let file = batch.dir.join(format!("eval-{n}.toml"));
-            std::fs::write(&file, text).with_context(|| format!("writing {}", file.display()))?;
             let root = batch.dir.join(format!("eval-{n}"));
-            let child = Command::new("srun")
-                .args(self.srun_args(shards, n))
-                .args(["sh", "-c", TASK])
-                .arg(&bin)
-                .arg(&file)
-                .arg(batch.scheme)
-                .args([batch.runs, batch.episodes].map(|x| x.to_string()))
-                .arg(batch.seed.to_string())
-                .args([self.cpus_per_task, shards].map(|x| x.to_string()))
-                .arg(&root)
-                .spawn()
-                .context("starting srun (is Slurm's srun on PATH?)")?;
-            steps.push((n, child, root));
+            let started = std::fs::write(&file, text)
+                .with_context(|| format!("writing {}", file.display()))
+                .and_then(|()| {
+                    Command::new("srun")
+                        .args(self.srun_args(shards, n))
+                        .args(["sh", "-c", TASK])
+                        .arg(&bin)
+                        .arg(&file)
+                        .arg(batch.scheme)
+                        .args([batch.runs, batch.episodes].map(|x| x.to_string()))
+                        .arg(batch.seed.to_string())
+                        .args([self.cpus_per_task, shards].map(|x| x.to_string()))
+                        .arg(&root)
+                        .spawn()
+                        .context("starting srun (is Slurm's srun on PATH?)")
+                });
+            match started {
+                Ok(child) => steps.push((n, child, root)),
+                Err(e) => {
+                    // The steps already started must not outlive the tune.
+                    for (_, child, _) in &mut steps {
+                        let _ = child.kill();
+                        let _ = child.wait();
+                    }
+                    return Err(e);
+                }
+            }
         }
         // Every step is waited for, failed or not, so none is left running.
         let mut failed = Vec::new();
         for (n, child, _) in &mut steps {
-            let status = child.wait().context("waiting for srun")?;
-            if !status.success() {
-                failed.push(format!("candidate {n}: srun {status}"));
+            match child.wait() {
+                Ok(status) if status.success() => {}
+                Ok(status) => failed.push(format!("candidate {n}: srun {status}")),
+                Err(e) => failed.push(format!("candidate {n}: waiting for srun: {e}")),
             }
         }
         if !failed.is_empty() {

@@ -62,7 +62,8 @@ pub enum RollOut {
     /// The authors' code: every period of the roll is a plant step of its own, flagged
     /// `rolling` (the walk ignores the command, the robot slows at its rate limit, the
     /// learners choose actions and update nothing); the push's own period is an ordinary
-    /// step. The goal test runs every period; a ball that has halted ends the episode one
+    /// step (with several walk substeps it ends at the contact substep, as the other
+    /// roll-outs do). The goal test runs every period; a ball that has halted ends the episode one
     /// period later (reference data: `end` and `steps` of `hq-grid-episodes.csv`).
     PerPeriod,
 }

@@ -97,7 +97,8 @@ fn roll_period<R: Rng>(
 }
 
 /// [`super::RollOut::RealTime`]: control periods with a zero command until the ball stops, scores,
-/// or (under [`KickEnds::Eq2`]) leaves the field, all within the push's step.
+/// or (under [`KickEnds::Eq2`]) leaves the field, all within the push's step; at the episode's
+/// timeout (however slow the ball) it ends as a timeout.
 pub(super) fn in_real_time<R: Rng>(
     w: &mut SoccerWorld,
     p: &KickingParams,
@@ -110,6 +111,9 @@ pub(super) fn in_real_time<R: Rng>(
             Rolled::Goal(at) => return (EndCause::Goal, at),
             Rolled::Wide(at) => return (EndCause::Wide, at),
             Rolled::On if w.ball.speed() == 0.0 => return (stopped(w, field), w.ball.pos),
+            Rolled::On if w.time >= p.soccer.max_time - 1e-9 => {
+                return (EndCause::Timeout, w.ball.pos)
+            }
             Rolled::On => {}
         }
     }
