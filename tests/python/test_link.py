@@ -155,7 +155,9 @@ def snap(v, lo, hi, n):
 
 
 def hq_source(rho, gamma, phi):
-    """The kicking SrcHQ (Eq. 5 tuning), snapped to the kicking action sets."""
+    """The kicking SrcHQ (Eq. 5 tuning) on the learners' clipped state (rho 0..800, gamma
+    +-70, phi +-90, as the authors' code feeds it), snapped to the kicking action sets."""
+    rho, gamma, phi = min(max(rho, 0.0), 800.0), min(max(gamma, -70.0), 70.0), min(max(phi, -90.0), 90.0)
     if rho < 100.0:
         raw = (120.0, -0.9 * phi, -phi)
     else:
@@ -306,8 +308,8 @@ def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
         cases = [
             (500.0, 12.0, -30.0, 1500.0),   # far branch
             (50.0, 10.0, 20.0, 1500.0),     # near branch: vy = -18, vth = -20
-            (80.0, 0.0, -120.0, 900.0),     # near, clipped: vy 108 -> 70, vth 120 -> 30
-            (3000.0, -45.0, 170.0, 4000.0),  # far, clipped turn
+            (80.0, 0.0, -120.0, 900.0),     # near; phi clipped to -90 first: vy 81 -> 70, vth 90 -> 30
+            (3000.0, -45.0, 170.0, 4000.0),  # far; phi clipped to 90 first: vy -9 snaps to -10
         ]
         answers = []
         for rho, gamma, phi, psi in cases:
