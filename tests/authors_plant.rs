@@ -10,21 +10,27 @@ use naodrl_integration::Scratch;
 
 use crate::reference_data::{dir, table};
 
-/// Their columns, and whether each is an angle (deg) rather than a length or speed.
-const COLUMNS: [(&str, bool); 12] = [
-    ("rx", false),
-    ("ry", false),
-    ("rth", true),
-    ("bx", false),
-    ("by", false),
-    ("vx", false),
-    ("vy", false),
-    ("vth", true),
-    ("vb", false),
-    ("rho", false),
-    ("gamma", true),
-    ("phi", true),
+/// Their trajectory columns, in order.
+const COLUMNS: [&str; 12] = [
+    "rx", "ry", "rth", "bx", "by", "vx", "vy", "vth", "vb", "rho", "gamma", "phi",
 ];
+
+/// Whether our value of `column` matches theirs: headings compared around the circle, angles
+/// to 1e-9 deg, the return to 1e-9 relative, positions and speeds to 1e-6 mm (mm/s).
+fn close(column: &str, ours: f64, theirs: f64) -> bool {
+    let heading = matches!(column, "rth" | "robot_theta");
+    let diff = if heading {
+        wrap_deg(ours - theirs)
+    } else {
+        ours - theirs
+    };
+    let tol = match column {
+        "return" => 1e-9 * theirs.abs().max(1.0),
+        "rth" | "robot_theta" | "vth" | "gamma" | "phi" => 1e-9,
+        _ => 1e-6,
+    };
+    diff.abs() <= tol
+}
 
 fn ours(e: &Episode, k: usize) -> [f64; 12] {
     let p = &e.periods[k];
@@ -74,16 +80,10 @@ fn reproduces(name: &str, actor: Actor) {
                 (traj.get(at, "id") as u64, traj.get(at, "step") as usize),
                 (id, k)
             );
-            for (c, (col, angle)) in COLUMNS.iter().enumerate() {
+            for (c, col) in COLUMNS.iter().enumerate() {
                 let (mine, theirs) = (ours(&e, k)[c], traj.get(at, col));
-                let diff = if *col == "rth" {
-                    wrap_deg(mine - theirs)
-                } else {
-                    mine - theirs
-                };
-                let tol = if *angle { 1e-9 } else { 1e-6 };
                 assert!(
-                    diff.abs() <= tol,
+                    close(col, mine, theirs),
                     "{id} step {k}: {col} ours {mine} theirs {theirs}"
                 );
             }
@@ -196,24 +196,8 @@ fn the_rollout_command_writes_their_columns() {
                     );
                     continue;
                 }
-                let angle = matches!(
-                    col.as_str(),
-                    "rth" | "vth" | "gamma" | "phi" | "robot_theta"
-                );
-                let tol = if col == "return" {
-                    1e-9 * b.abs().max(1.0)
-                } else if angle {
-                    1e-9
-                } else {
-                    1e-6
-                };
-                let diff = if matches!(col.as_str(), "rth" | "robot_theta") {
-                    wrap_deg(a - b)
-                } else {
-                    a - b
-                };
                 assert!(
-                    diff.abs() <= tol,
+                    close(col, a, b),
                     "{name} row {i}: {col} ours {a} theirs {b}"
                 );
             }

@@ -399,11 +399,7 @@ impl Kicking {
                 pos,
                 alpha_error,
             };
-            let r = p.push_reward(&ball, field, &w.exact());
-            let mut s = TaskStep::new(w.perceive(m, rng).to_array(), [r; 3]);
-            s.end = Some(end);
-            s.truncated = p.truncates(end);
-            return s;
+            return kicked_end(w, &ball, p, m, field, rng);
         }
         self.ordinary_end(p, m, field, rng)
     }
@@ -427,4 +423,21 @@ impl Kicking {
         }
         s
     }
+}
+
+/// The step that ends an episode with the pushed ball at `ball`: the push's reward, the
+/// perceived observation, and whether the end bootstraps. Every roll-out ends through it.
+fn kicked_end<R: Rng>(
+    w: &SoccerWorld,
+    ball: &KickedBall,
+    p: &KickingParams,
+    m: Models<'_>,
+    field: &FieldParams,
+    rng: &mut R,
+) -> TaskStep {
+    let r = p.push_reward(ball, field, &w.exact());
+    let mut s = TaskStep::new(w.perceive(m, rng).to_array(), [r; 3]);
+    s.end = Some(ball.end);
+    s.truncated = p.truncates(ball.end);
+    s
 }

@@ -4,7 +4,7 @@
 use nalgebra::Point2;
 use rand::Rng;
 
-use super::{GoalTest, KickEnds, KickedBall, Kicking, KickingParams, Roll, RollSpeed};
+use super::{kicked_end, GoalTest, KickEnds, KickedBall, Kicking, KickingParams, Roll, RollSpeed};
 use crate::field::FieldParams;
 use crate::metrics::EndCause;
 use crate::soccer::{Models, SoccerWorld};
@@ -150,15 +150,10 @@ pub(super) fn period<R: Rng>(
     let Some((end, pos)) = end else {
         return k.ordinary_end(p, m, field, rng);
     };
-    let w = &k.world;
     let ball = KickedBall {
         end,
         pos,
         alpha_error: roll.alpha_error,
     };
-    let r = p.push_reward(&ball, field, &w.exact());
-    let mut s = TaskStep::new(w.perceive(m, rng).to_array(), [r; 3]);
-    s.end = Some(end);
-    s.truncated = p.truncates(end);
-    s
+    kicked_end(&k.world, &ball, p, m, field, rng)
 }
