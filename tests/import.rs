@@ -2,9 +2,9 @@
 
 use drl_controller::{vr as cvr, ControllerModel};
 use fmi2::{Fmu, Model, Slave, Start, VarType};
-use nao_plant::fmu::vr as pvr;
-use nao_plant::PlantModel;
 use naodrl_integration::{fmu_loop, load_fmus, native_loop, plant_fmu, trace, Value};
+use plant_fmu::fmu::vr as pvr;
+use plant_fmu::PlantModel;
 
 fn same_table<M: Model>(fmu: &Fmu) {
     let md = fmu.model_description();

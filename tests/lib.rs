@@ -8,10 +8,10 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use drl_controller::ControllerModel;
+pub use experiment::master::{initialize, Loop, StepSignals, VarMap};
+pub use experiment::scenario::Value;
 use fmi2::{Fmu, Instance, Model, NativeInstance, Slave};
-use nao_plant::PlantModel;
-pub use naodrl::master::{initialize, Loop, StepSignals, VarMap};
-pub use naodrl::scenario::Value;
+use plant_fmu::PlantModel;
 
 /// The directory cargo put this test executable's artifacts in (`target/<profile>`): the
 /// executable lives in its `deps/`.
@@ -47,7 +47,7 @@ pub fn fmus() -> &'static [PathBuf; 2] {
             }
         }
         let dir = root.join(format!("integration-fmus-{}", std::process::id()));
-        naodrl::pack::pack(&dir).expect("packing the FMUs (build the cdylibs first)")
+        experiment::pack::pack(&dir).expect("packing the FMUs (build the cdylibs first)")
     })
 }
 
@@ -100,13 +100,17 @@ impl Scratch {
         cmd
     }
 
-    /// Runs `naodrl ARGS` here and returns its output, panicking with stderr on failure.
-    pub fn run_ok(&self, args: &[&str]) -> Output {
-        let out = self
-            .naodrl()
+    /// Runs `naodrl ARGS` here to its end.
+    fn output(&self, args: &[&str]) -> Output {
+        self.naodrl()
             .args(args)
             .output()
-            .unwrap_or_else(|e| panic!("starting {}: {e}", naodrl_bin().display()));
+            .unwrap_or_else(|e| panic!("starting {}: {e}", naodrl_bin().display()))
+    }
+
+    /// Runs `naodrl ARGS` here and returns its output, panicking with stderr on failure.
+    pub fn run_ok(&self, args: &[&str]) -> Output {
+        let out = self.output(args);
         assert!(
             out.status.success(),
             "naodrl {} failed: {}\n{}",
@@ -116,16 +120,10 @@ impl Scratch {
         );
         out
     }
-}
 
-impl Scratch {
     /// Runs `naodrl ARGS` here, expecting it to fail, and returns its stderr.
     pub fn run_err(&self, args: &[&str]) -> String {
-        let out = self
-            .naodrl()
-            .args(args)
-            .output()
-            .unwrap_or_else(|e| panic!("starting {}: {e}", naodrl_bin().display()));
+        let out = self.output(args);
         assert!(
             !out.status.success(),
             "naodrl {} succeeded, but should have failed",

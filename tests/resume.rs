@@ -1,6 +1,7 @@
 //! `naodrl run --resume`: a run killed (SIGKILL) after its first checkpoints ends with the
-//! same `episodes.csv`, byte for byte, as the run that was never stopped; and a resume with
-//! another seed, episode count, scheme list or scenario is refused, saying what differs.
+//! same `episodes.csv`, byte for byte, as the run that was never stopped; a corrupt checkpoint
+//! is refused by name; and a resume with another seed, episode count, scheme list or scenario
+//! is refused, saying what differs.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -69,11 +70,48 @@ fn killed_run_resumed_from_checkpoints_equals_the_unbroken_run() {
         "the run finished before the kill: the test did not interrupt anything"
     );
 
+    refuses_corrupt_checkpoints(&s, &broken);
+
     s.run_ok(&args("broken", &["--checkpoint-every", "10", "--resume"]));
     let whole = std::fs::read(s.join("whole/episodes.csv")).expect("episodes.csv");
     let resumed = std::fs::read(broken.join("episodes.csv")).expect("resumed episodes.csv");
     assert_eq!(String::from_utf8_lossy(&whole).lines().count(), 1 + 1600);
     assert!(whole == resumed, "the resumed run's episodes.csv differs");
+}
+
+/// `--resume` over a copy of `broken` whose checkpoint is flipped, cut short, of another
+/// version or not a checkpoint: an error that names the checkpoint and the defect, no panic.
+fn refuses_corrupt_checkpoints(s: &Scratch, broken: &Path) {
+    let copy = s.join("corrupt");
+    let status = std::process::Command::new("cp")
+        .args(["-r", broken.to_str().unwrap(), copy.to_str().unwrap()])
+        .status()
+        .expect("cp");
+    assert!(status.success());
+    let ckpt = std::fs::read_dir(copy.join("checkpoints"))
+        .expect("checkpoints")
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "ckpt"))
+        .expect("a checkpoint");
+    let good = std::fs::read(&ckpt).expect("checkpoint");
+    let flipped = |at: usize, mask: u8| {
+        let mut bad = good.clone();
+        bad[at] ^= mask;
+        bad
+    };
+    let cases = [
+        (flipped(good.len() / 2, 1), "checkpoint is corrupt"),
+        (good[..good.len() - 1].to_vec(), "checkpoint truncated"),
+        (flipped(8, 0x03), "checkpoint version 1"),
+        (b"#!/bin/sh\n".to_vec(), "checkpoint expected"),
+    ];
+    for (bytes, want) in cases {
+        std::fs::write(&ckpt, bytes).expect("writing the corrupt checkpoint");
+        let err = s.run_err(&args("corrupt", &["--resume"]));
+        assert!(err.contains(want), "{want:?} not in {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
 }
 
 #[test]

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use naodrl::cli::Via;
-use naodrl::runner::{run, Plan};
-use naodrl::scenario::Scenario;
+use experiment::args::Via;
+use experiment::runner::{run, Plan};
+use experiment::scenario::Scenario;
 use naodrl_integration::Scratch;
 
 /// Kicking, Ind and NeASh-SrcHQ, 2 runs of 60 episodes.

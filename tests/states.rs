@@ -91,20 +91,44 @@ fn serialized_state_continues_identically_in_fresh_instances() {
     );
 }
 
+/// A flipped byte, a truncation, another version and a foreign file: each refused by
+/// fmi2DeSerializeFMUstate with fmi2Error and a message that names the format.
+fn corruptions(bytes: &[u8]) -> Vec<(Vec<u8>, &'static str)> {
+    let flipped = |at: usize, mask: u8| {
+        let mut bad = bytes.to_vec();
+        bad[at] ^= mask;
+        bad
+    };
+    vec![
+        (flipped(bytes.len() / 2, 1), "FMU state is corrupt"),
+        (flipped(bytes.len() - 1, 0x80), "FMU state is corrupt"),
+        (bytes[..bytes.len() / 2].to_vec(), "FMU state truncated"),
+        (flipped(8, 0x01), "FMU state version 3"),
+        (b"not a state at all".to_vec(), "FMU state expected"),
+    ]
+}
+
 #[test]
 fn corrupt_serialized_state_is_refused_and_the_instance_keeps_going() {
     let fmus = load_fmus();
     let (cp, pp) = params();
     let mut lp = fmu_loop(&fmus, &cp, &pp);
     trace(&mut lp, 20);
-    let mut bytes = lp.controller.save_state().expect("bytes");
-    let n = bytes.len();
-    bytes.truncate(n / 2);
-    assert!(lp.controller.restore_state(&bytes).is_err(), "half a state");
-    assert!(
-        lp.controller.restore_state(b"not a state").is_err(),
-        "garbage"
-    );
+    let controller = lp.controller.save_state().expect("bytes");
+    let plant = lp.plant.save_state().expect("bytes");
+    for (slave, bytes) in [(&mut lp.controller, &controller), (&mut lp.plant, &plant)] {
+        for (bad, message) in corruptions(bytes) {
+            let e = slave.restore_state(&bad).expect_err(message);
+            assert_eq!(e.status, fmi2::Status::Error, "{e}");
+            assert!(e.mentions(message), "expected {message:?}, got {e}");
+        }
+    }
+    // Each FMU's state is its own: the plant's bytes are no controller state.
+    let e = lp
+        .controller
+        .restore_state(&plant)
+        .expect_err("another model");
+    assert!(e.mentions("belongs to another model"), "{e}");
     assert_eq!(trace(&mut lp, 20).len(), 20 * 13);
 }
 

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import stop
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = os.environ.get("NAODRL_BIN", str(ROOT / "target" / "release" / "naodrl"))
@@ -109,17 +110,6 @@ def start(args, stderr_path):
     return subprocess.Popen(
         [BIN, *args], stdout=subprocess.PIPE, stderr=open(stderr_path, "wb")
     )
-
-
-def stop(proc, sig=signal.SIGINT, timeout=10):
-    if proc.poll() is None:
-        proc.send_signal(sig)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
 
 
 def now_us():

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import stop
 
 ROOT = Path(__file__).resolve().parents[2]
 AGENT_DIR = ROOT / "tools" / "naoqi-agent"
@@ -57,17 +58,6 @@ def py_env():
 def popen(cmd, err):
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=open(err, "wb"),
                             env=py_env())
-
-
-def stop(proc, sig=signal.SIGINT, timeout=15):
-    if proc.poll() is None:
-        proc.send_signal(sig)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
 
 
 class Rig:

@@ -98,7 +98,7 @@ def test_the_fmus_inside_carry_the_scheme_as_their_own_start_values(ssp):
         with zipfile.ZipFile(z.open("resources/DrlController.fmu")) as fmu:
             own = fmu.read("resources/start-values.txt").decode()
             md = etree.fromstring(fmu.read("modelDescription.xml"))
-    assert "scheme = NeASh\n" in own and "dec = 29.0\n" in own, own
+    assert 'scheme = "NeASh"\n' in own and "dec = 29.0\n" in own, own
     scheme = md.find(".//ScalarVariable[@name='scheme']/Enumeration")
     assert scheme.get("declaredType") == "Scheme"
     items = {i.get("name"): i.get("value") for i in md.iterfind(".//SimpleType[@name='Scheme']//Item")}

@@ -41,6 +41,17 @@ def first_done(r):
     return r["time"][ends[0]] if len(ends) else r["time"][-1]
 
 
+def on_the_walk_grid(reference, r, grid):
+    """The times both runs share on `grid` up to the first end, each run's rows there, and the
+    states checked equal: bit for bit, as the same periods with the same commands give."""
+    end = min(first_done(reference), first_done(r))
+    shared = np.arange(0, end + 1e-9, grid)
+    a, b = rows_at(r, shared), rows_at(reference, shared)
+    for n in STATE:
+        assert np.array_equal(a[n], b[n]), n
+    return shared, a, b
+
+
 def test_fmpy_simulate_without_a_step_size_runs_the_plant_to_300_s(plant_fmu, scratch):
     out = scratch / "plant-300.csv"
     subprocess.run(
@@ -63,11 +74,9 @@ def test_steps_of_0_1_s_latch_the_command_at_the_walk_step_boundaries(plant_fmu)
     )
     reference = run(plant_fmu, H, 60.0, vx=150.0)
     r = run(plant_fmu, 0.1, 60.0, inputs=table)
-    end = min(first_done(reference), first_done(r))
-    shared = np.arange(0, end + 1e-9, H)
-    a, b = rows_at(r, shared), rows_at(reference, shared)
-    for n in STATE + REWARDS:
-        assert np.array_equal(a[n], b[n]), n  # bit for bit: the same periods, the same commands
+    shared, a, b = on_the_walk_grid(reference, r, H)
+    for n in REWARDS:
+        assert np.array_equal(a[n], b[n]), n
     # Between boundaries nothing moves and no reward is earned.
     mid = rows_at(r, shared[:-1] + 0.1)
     for n in STATE:
@@ -78,11 +87,7 @@ def test_steps_of_0_1_s_latch_the_command_at_the_walk_step_boundaries(plant_fmu)
 def test_steps_of_0_4_s_run_two_walk_periods_and_sum_their_rewards(plant_fmu):
     reference = run(plant_fmu, H, 60.0, vx=150.0)
     r = run(plant_fmu, 0.4, 60.0, vx=150.0)
-    end = min(first_done(reference), first_done(r))
-    shared = np.arange(0, end + 1e-9, 0.4)
-    a, b = rows_at(r, shared), rows_at(reference, shared)
-    for n in STATE:
-        assert np.array_equal(a[n], b[n]), n
+    shared, a, b = on_the_walk_grid(reference, r, 0.4)
     for n in REWARDS:
         pairs = [reference[n][2 * m - 1] + reference[n][2 * m] for m in range(1, len(shared))]
         assert np.allclose(a[n][1:], pairs, rtol=1e-12, atol=0), n
@@ -91,11 +96,7 @@ def test_steps_of_0_4_s_run_two_walk_periods_and_sum_their_rewards(plant_fmu):
 def test_a_step_of_0_12_s_meets_the_0_2_s_run_where_the_grids_meet(plant_fmu):
     reference = run(plant_fmu, H, 30.0, vx=120.0)
     r = run(plant_fmu, 0.12, 30.0, vx=120.0)
-    end = min(first_done(reference), first_done(r))
-    shared = np.arange(0, end + 1e-9, 0.6)
-    a, b = rows_at(r, shared), rows_at(reference, shared)
-    for n in STATE:
-        assert np.array_equal(a[n], b[n]), n
+    shared, _, _ = on_the_walk_grid(reference, r, 0.6)
     # The rewards add up to the same total by each shared time.
     ra = np.cumsum(r["reward_x"])[[int(round(t / 0.12)) for t in shared]]
     rb = np.cumsum(reference["reward_x"])[[int(round(t / H)) for t in shared]]

@@ -92,11 +92,10 @@ fn plant_step(steps: usize) -> anyhow::Result<f64> {
 fn controller_steps(slave: &mut dyn Slave, steps: usize) -> anyhow::Result<f64> {
     slave.setup_experiment(0.0, None)?;
     slave.enter_initialization_mode()?;
-    let neash = vr::SCHEMES
+    let neash = drl::Scheme::ALL
         .iter()
-        .position(|s| *s == "NeASh")
-        .map_or(0, |k| k + 1);
-    slave.set_integer(&[vr::SCHEME.0], &[neash as i32])?;
+        .position(|s| *s == drl::Scheme::NeASh);
+    slave.set_integer(&[vr::SCHEME.0], &[neash.map_or(1, |k| k as i32 + 1)])?;
     slave.exit_initialization_mode()?;
     let ins = [
         vr::RHO.0,
@@ -160,10 +159,8 @@ pub fn measure(steps: usize, bridge: bool) -> anyhow::Result<BenchReport> {
         }
     };
     // A private meeting point, movable for machines where it is taken.
-    let endpoint = std::env::var(crate::robot::ENDPOINT_ENV)
-        .ok()
-        .filter(|e| !e.is_empty())
-        .unwrap_or_else(|| "tcp/127.0.0.1:27447".to_owned());
+    let endpoint =
+        link::session::endpoint_from_env().unwrap_or_else(|| "tcp/127.0.0.1:27447".to_owned());
     let (rtt, restart) = if bridge {
         (
             Some(link::rtt::measure_bridge_rtt(2000, &endpoint)?),
@@ -194,7 +191,7 @@ pub fn measure(steps: usize, bridge: bool) -> anyhow::Result<BenchReport> {
 
 fn fmu_dir() -> anyhow::Result<tempfile::TempDir> {
     let dir = tempfile::tempdir()?;
-    crate::pack::pack(dir.path())?;
+    experiment::pack::pack_stored(dir.path())?;
     Ok(dir)
 }
 

@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+pub use experiment::args::{PlanArgs, RunArgs, Via};
+
 /// naodrl: decentralized RL for a NAO's walk, as FMI 2.0 FMUs, with a co-simulation master,
 /// an experiment runner and a zenoh robot bridge.
 #[derive(Debug, Parser)]
@@ -12,16 +14,6 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
-}
-
-/// How the runner reaches the models.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum Via {
-    /// The same Rust models in-process, through the same FMI glue minus the C ABI.
-    #[default]
-    Native,
-    /// The packed FMUs, loaded with the fmi2 importer.
-    Fmu,
 }
 
 /// The subcommands.
@@ -107,56 +99,6 @@ pub enum Command {
     },
 }
 
-/// Arguments of `naodrl run`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RunArgs {
-    /// Scenario file.
-    pub scenario: PathBuf,
-    /// Schemes to run (default: all of the scenario).
-    #[arg(long, value_delimiter = ',')]
-    pub schemes: Vec<String>,
-    /// Runs per scheme (default: the scenario's).
-    #[arg(long)]
-    pub runs: Option<usize>,
-    /// Episodes per run (default: the scenario's).
-    #[arg(long)]
-    pub episodes: Option<usize>,
-    /// Base seed (default: the scenario's).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Native models or the packed FMUs.
-    #[arg(long, value_enum, default_value_t = Via::Native)]
-    pub via: Via,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Output directory.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Resume a stopped run from its checkpoints in DIR.
-    #[arg(long)]
-    pub resume: bool,
-    /// Publish per-step telemetry and episode summaries on zenoh.
-    #[arg(long)]
-    pub telemetry: bool,
-    /// Publish every Nth step's telemetry.
-    #[arg(long, default_value_t = 10)]
-    pub telemetry_decimation: u32,
-    /// Zenoh JSON5 config (default: peer on loopback).
-    #[arg(long)]
-    pub zenoh_config: Option<PathBuf>,
-    /// Episodes between checkpoints.
-    #[arg(long, default_value_t = 100)]
-    pub checkpoint_every: usize,
-    /// No progress bars.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Run only shard K of N (K from 0 to N-1): every Nth job of the plan, starting at the
-    /// Kth, into a shard directory for `naodrl merge`.
-    #[arg(long, value_name = "K/N")]
-    pub shard: Option<crate::sweep::Shard>,
-}
-
 /// Arguments of `naodrl merge`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct MergeArgs {
@@ -179,21 +121,9 @@ pub struct SlurmArgs {
     /// Where the scripts go; the shards write DIR/shards/K, the merge DIR/merged.
     #[arg(long)]
     pub out: PathBuf,
-    /// Schemes to run (default: all of the scenario).
-    #[arg(long, value_delimiter = ',')]
-    pub schemes: Vec<String>,
-    /// Runs per scheme (default: the scenario's).
-    #[arg(long)]
-    pub runs: Option<usize>,
-    /// Episodes per run (default: the scenario's).
-    #[arg(long)]
-    pub episodes: Option<usize>,
-    /// Base seed (default: the scenario's).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Native models or the packed FMUs.
-    #[arg(long, value_enum, default_value_t = Via::Native)]
-    pub via: Via,
+    /// The plan: which schemes, runs, episodes, seed, and how the models are reached.
+    #[command(flatten)]
+    pub plan: PlanArgs,
     /// sbatch --partition.
     #[arg(long)]
     pub partition: Option<String>,

@@ -7,20 +7,22 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Pack { out } => {
-            for path in naodrl::pack::pack(&out)? {
+            for path in experiment::pack::pack(&out)? {
                 println!("{}", path.display());
             }
             Ok(())
         }
         Command::Simulate(args) => naodrl::simulate::simulate(&args),
         Command::Run(args) => match args.shard {
-            Some(shard) => naodrl::sweep::run_shard(&args, shard).map(|_| ()),
-            None if naodrl::ablation::is_ablation(&args.scenario)? => {
-                naodrl::ablation::run(&args).map(|_| ())
+            Some(shard) => experiment::sweep::run_shard(&args, shard).map(|_| ()),
+            None if experiment::ablation::is_ablation(&args.scenario)? => {
+                experiment::ablation::run(&args).map(|_| ())
             }
-            None => naodrl::runner::run_command(&args).map(|_| ()),
+            None => experiment::runner::run_command(&args).map(|_| ()),
         },
-        Command::Merge(args) => naodrl::sweep::merge_command(&args.shards, &args.out).map(|_| ()),
+        Command::Merge(args) => {
+            experiment::sweep::merge_command(&args.shards, &args.out).map(|_| ())
+        }
         Command::Slurm(args) => {
             for path in naodrl::slurm::write_scripts(&args)? {
                 println!("{}", path.display());
@@ -30,7 +32,7 @@ fn main() -> anyhow::Result<()> {
         Command::Tune(args) => naodrl::tune::tune(&args),
         Command::Rollout(args) => naodrl::rollout::rollout(&args),
         Command::Plot { dir } => {
-            let png = naodrl::report::plot_dir(&dir)?;
+            let png = experiment::report::plot_dir(&dir)?;
             println!("{}", png.display());
             Ok(())
         }

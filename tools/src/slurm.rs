@@ -1,4 +1,4 @@
-//! `naodrl slurm`: a run as a Slurm job array, one [`crate::sweep`] shard per array task, and
+//! `naodrl slurm`: a run as a Slurm job array, one [`experiment::sweep`] shard per array task, and
 //! a merge job that starts when every task has succeeded (`--dependency=afterok`).
 //!
 //! `naodrl slurm SCENARIO --shards N --out DIR` writes:
@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 
-use crate::cli::{RunArgs, SlurmArgs, Via};
-use crate::sweep::{Shard, Sweep};
+use crate::cli::{PlanArgs, RunArgs, SlurmArgs, Via};
+use experiment::sweep::{Shard, Sweep};
 
 /// The files `naodrl slurm` writes into its `--out`.
 pub const SCRIPTS: [&str; 3] = ["sweep.sbatch", "merge.sbatch", "submit"];
@@ -48,7 +48,7 @@ fn absolute(path: &Path) -> anyhow::Result<PathBuf> {
 }
 
 /// The `naodrl run` flags of the plan, as the scripts pass them on.
-fn plan_flags(args: &SlurmArgs) -> Vec<String> {
+fn plan_flags(args: &PlanArgs) -> Vec<String> {
     let mut f = Vec::new();
     if !args.schemes.is_empty() {
         f.extend(["--schemes".into(), args.schemes.join(",")]);
@@ -90,11 +90,7 @@ fn common_options(args: &SlurmArgs, cwd: &Path) -> String {
 pub fn write_scripts(args: &SlurmArgs) -> anyhow::Result<Vec<PathBuf>> {
     let run_args = RunArgs {
         scenario: args.scenario.clone(),
-        schemes: args.schemes.clone(),
-        runs: args.runs,
-        episodes: args.episodes,
-        seed: args.seed,
-        via: args.via,
+        plan: args.plan.clone(),
         jobs: Some(1),
         out: args.out.join("shards/0"),
         resume: false,
@@ -126,7 +122,7 @@ pub fn write_scripts(args: &SlurmArgs) -> anyhow::Result<Vec<PathBuf>> {
             "_",
         );
     let q = |p: &Path| quote(&p.to_string_lossy());
-    let flags: Vec<String> = plan_flags(args).iter().map(|f| quote(f)).collect();
+    let flags: Vec<String> = plan_flags(&args.plan).iter().map(|f| quote(f)).collect();
     let flags = flags.join(" ");
     let throttle = args.max_parallel.map_or(String::new(), |m| format!("%{m}"));
     let mut sweep = format!(

@@ -4,12 +4,12 @@
 //! The file is a zip of `SystemStructure.ssd` and `resources/{DrlController,NaoPlant}.fmu`.
 //! The system has two components, `controller` and `plant`. Their connectors are every input
 //! and output of the models' own variable tables, so the SSD cannot drift from the
-//! modelDescription.xml that [`crate::pack`] generates from the same tables. Connections join
+//! modelDescription.xml that [`experiment::pack`] generates from the same tables. Connections join
 //! each input to the output of the same name on the other component (plant `rho` ...
 //! `done`, `truncated` and `rolling` to the controller, controller `vx`, `vy`, `vtheta` to the plant); an
 //! input without a partner is an error, not a silently open loop, except the controller's
 //! `truncated` against a plant without one (then every end is terminal, as in the master). The scheme's parameters are the runner's
-//! for run 0 ([`crate::runner::job::controller_params`], [`crate::runner::job::plant_params`]),
+//! for run 0 ([`experiment::runner::job::controller_params`], [`experiment::runner::job::plant_params`]),
 //! inline as ssv ParameterSets in each component's ParameterBindings, typed by the variable
 //! table (a Real written `29` in TOML is still an `ssv:Real`). `policy_out` is left out: it
 //! names a file of the runner's output directory, which an SSP importer does not have.
@@ -21,7 +21,7 @@
 //!
 //! A master that steps both components and then exchanges values (Jacobi, as fmpy does) gives
 //! the loop one control period of command latency on top of what our Gauss-Seidel master
-//! ([`crate::master`]) sees; learning still works, a little slower.
+//! ([`experiment::master`]) sees; learning still works, a little slower.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -30,13 +30,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
 use fmi2::{Causality, Model, Start, VarType, Variable};
-use nao_plant::PlantModel;
+use plant_fmu::PlantModel;
 use zip::write::SimpleFileOptions;
 
 use crate::cli::Via;
-use crate::runner::job::{controller_params, plant_params};
-use crate::runner::{Job, Plan};
-use crate::scenario::{find_parameter, Scenario, Value};
+use experiment::runner::job::{controller_params, plant_params};
+use experiment::runner::{Job, Plan};
+use experiment::scenario::{find_parameter, Scenario, Value};
 
 /// Inputs that may stay open against a plant without the output: the controller's
 /// `truncated` keeps its start value (false: every end is terminal), and so does its
@@ -67,7 +67,7 @@ pub fn export_ssp(scenario: &Path, scheme: Option<&str>, out: &Path) -> anyhow::
     let [controller, plant] = components(&scenario, index)?;
     let fmus = tempfile::tempdir().context("creating a temporary directory")?;
     let packed =
-        crate::pack::pack_configured(fmus.path(), &controller.starts()?, &plant.starts()?)?;
+        experiment::pack::pack_configured(fmus.path(), &controller.starts()?, &plant.starts()?)?;
     write_ssp(out, &ssd, &packed)?;
     println!("{}", out.display());
     Ok(())
@@ -189,7 +189,11 @@ pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<St
          version=\"1.0\" name=\"{}\" generationTool=\"naodrl\">",
         escape(&format!("{} {}", scenario.name, spec.name))
     );
-    let _ = writeln!(x, "  <ssd:System name=\"{}\">", escape(&scenario.task));
+    let _ = writeln!(
+        x,
+        "  <ssd:System name=\"{}\">",
+        escape(&fmi2::items::name(&scenario.task))
+    );
     x.push_str("    <ssd:Elements>\n");
     for c in &components {
         component_xml(&mut x, c)?;
@@ -355,18 +359,8 @@ mod tests {
         let to_controller = ssd.matches("startElement=\"plant\"").count();
         let to_plant = ssd.matches("startElement=\"controller\"").count();
         assert_eq!((to_controller, to_plant), (10, 3), "{ssd}");
-        for name in [
-            "rho",
-            "gamma",
-            "phi",
-            "psi",
-            "reward_x",
-            "reward_y",
-            "reward_theta",
-            "done",
-            "truncated",
-            "rolling",
-        ] {
+        let ends = ["done", "truncated", "rolling"];
+        for name in experiment::master::SIGNALS.iter().chain(&ends) {
             assert!(ssd.contains(&format!(
                 "startElement=\"plant\" startConnector=\"{name}\" endElement=\"controller\" \
                  endConnector=\"{name}\""

@@ -20,24 +20,33 @@ pub const MAX_WEIGHTS: usize = 1 << 28;
 pub enum Scheme {
     /// DRL-Ind: independent learners, epsilon-greedy.
     #[default]
-    #[serde(rename = "ind")]
+    #[serde(rename = "Ind", alias = "ind")]
     Ind,
     /// DRL+CoSh: the source's action with probability beta, else epsilon-greedy.
-    #[serde(rename = "cosh")]
+    #[serde(rename = "CoSh", alias = "cosh")]
     CoSh,
     /// DRL+NeASh (Algorithm 2): a nearby source action with probability beta, else a
     /// nearby greedy action.
-    #[serde(rename = "neash")]
+    #[serde(rename = "NeASh", alias = "neash")]
     NeASh,
     /// Centralized RL: one learner over the joint action set, epsilon-greedy.
-    #[serde(rename = "crl")]
+    #[serde(rename = "CRL", alias = "crl")]
     Crl,
     /// The source's actions only, never learning (to measure the sources).
-    #[serde(rename = "source_only")]
+    #[serde(rename = "Src", alias = "source_only")]
     SourceOnly,
 }
 
 impl Scheme {
+    /// Every scheme, in the order of the FMU's `scheme` Enumeration.
+    pub const ALL: [Scheme; 5] = [
+        Scheme::Ind,
+        Scheme::CoSh,
+        Scheme::NeASh,
+        Scheme::Crl,
+        Scheme::SourceOnly,
+    ];
+
     /// True for the schemes that need a source.
     pub fn needs_source(self) -> bool {
         matches!(self, Scheme::CoSh | Scheme::NeASh | Scheme::SourceOnly)
@@ -60,16 +69,32 @@ pub enum DrawSharing {
     Authors,
 }
 
+impl DrawSharing {
+    /// Every value, in the order of the FMU's Enumeration.
+    pub const ALL: [DrawSharing; 3] = [
+        DrawSharing::Synchronized,
+        DrawSharing::Independent,
+        DrawSharing::Authors,
+    ];
+}
+
 /// The action-selection rule of the learners when no action is transferred.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "kebab-case")]
 pub enum ExplorationRule {
     /// A uniformly random action with probability epsilon, else greedy (the paper).
     #[default]
+    #[serde(alias = "epsilon_greedy")]
     EpsilonGreedy,
     /// Boltzmann: `P(a) = exp(Q(a) / tau) / sum_b exp(Q(b) / tau)` (the authors' 2D
     /// dribbling code, tau0 = 70).
     Softmax,
+}
+
+impl ExplorationRule {
+    /// Every value, in the order of the FMU's Enumeration.
+    pub const ALL: [ExplorationRule; 2] =
+        [ExplorationRule::EpsilonGreedy, ExplorationRule::Softmax];
 }
 
 /// What NeASh does when it does not transfer (Algorithm 2 lines 2.22-2.28).
@@ -85,18 +110,29 @@ pub enum NeashExploit {
     Exploration,
 }
 
+impl NeashExploit {
+    /// Every value, in the order of the FMU's Enumeration.
+    pub const ALL: [NeashExploit; 2] = [NeashExploit::Nearby, NeashExploit::Exploration];
+}
+
 /// What NeASh's per-agent `rho` means: the spread is `s (1 - beta)` around the source and
 /// `s beta` around the greedy action, with `s` as below.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "kebab-case")]
 pub enum NeashSpread {
     /// `s = range / rho`: rho divides the agent's action range (the authors' aScale;
     /// Table 1's rho = 25 and 16 read this way; larger rho, narrower spread).
     #[default]
+    #[serde(alias = "range_over_rho")]
     RangeOverRho,
     /// `s = rho`: rho is a standard deviation in the action's unit (the paper's text,
     /// sigma = rho (1 - beta); rho = 0 turns NeASh into CoSh).
     Rho,
+}
+
+impl NeashSpread {
+    /// Every value, in the order of the FMU's Enumeration.
+    pub const ALL: [NeashSpread; 2] = [NeashSpread::RangeOverRho, NeashSpread::Rho];
 }
 
 /// What an episode's first action is (and the first after an interruption, when no
@@ -111,6 +147,11 @@ pub enum FirstAction {
     /// episode with index 1 (1-based) of each agent, (0, -70, -30) in kicking (reference
     /// data, `hq-grid-trajectories.csv`, step 1).
     Fixed,
+}
+
+impl FirstAction {
+    /// Every value, in the order of the FMU's Enumeration.
+    pub const ALL: [FirstAction; 2] = [FirstAction::Select, FirstAction::Fixed];
 }
 
 /// Exploration and transfer schedule and rules, shared by all agents.

@@ -168,7 +168,11 @@ impl Controller {
         self.episode = episode;
         self.epsilon = e.decay.value(e.epsilon0, episode);
         self.tau = e.decay.value(e.tau0, episode);
-        self.beta = e.decay.value(e.beta0, episode);
+        // Only CoSh and NeASh transfer: for the others beta would report a decay nothing uses.
+        self.beta = match self.config.scheme {
+            Scheme::CoSh | Scheme::NeASh => e.decay.value(e.beta0, episode),
+            Scheme::Ind | Scheme::Crl | Scheme::SourceOnly => 0.0,
+        };
     }
 
     /// The configuration.

@@ -3,6 +3,7 @@ use crate::config::{DrawSharing, ExplorationParams};
 use crate::features::{FeatureConfig, Support};
 use crate::presets::{dribbling, kicking, mountain_car, FeatureKind, Simulator, SourceQuality};
 use crate::schedule::Decay;
+use frame::FrameError;
 use rand::Rng;
 
 type Input = ([f64; 4], [f64; 3], bool);
@@ -102,7 +103,12 @@ fn policy_round_trip_and_rejections() {
     let file = PolicyFile::decode(&bytes).unwrap();
     assert_eq!(&file.config, a.config());
 
-    // Bit flips anywhere (header, config, weights, checksum).
+    // Bit flips anywhere (header, config, weights, checksum), truncation, a foreign file,
+    // a snapshot given as a policy, a newer version: refused, the format named.
+    let named = |e: PolicyError, format: &str| {
+        assert!(e.to_string().contains(format), "{e}");
+        e
+    };
     for &pos in &[
         0,
         9,
@@ -110,73 +116,80 @@ fn policy_round_trip_and_rejections() {
         25,
         200,
         bytes.len() / 2,
-        bytes.len() - 9,
+        bytes.len() - 5,
         bytes.len() - 1,
     ] {
         let mut bad = bytes.clone();
         bad[pos] ^= 0x10;
-        assert!(c.load_policy(&bad).is_err(), "flip at {pos}");
+        named(c.load_policy(&bad).unwrap_err(), "policy file");
     }
     let mut flipped = bytes.clone();
     flipped[bytes.len() / 2] ^= 1;
-    assert!(matches!(
-        c.load_policy(&flipped),
-        Err(PolicyError::Checksum { .. })
-    ));
-    // Truncation.
+    let e = named(c.load_policy(&flipped).unwrap_err(), "policy file");
+    assert!(
+        matches!(e, PolicyError::Frame(FrameError::Checksum { .. })),
+        "{e}"
+    );
     for &len in &[0, 5, 19, 27, 100, bytes.len() - 1] {
+        let e = named(c.load_policy(&bytes[..len]).unwrap_err(), "policy file");
         assert!(
-            matches!(
-                c.load_policy(&bytes[..len]),
-                Err(PolicyError::Truncated { .. }) | Err(PolicyError::Magic { .. })
-            ),
-            "len {len}"
+            matches!(e, PolicyError::Frame(FrameError::Truncated { .. })),
+            "{e}"
         );
     }
-    assert!(matches!(
-        c.load_policy(&bytes[..100]),
-        Err(PolicyError::Truncated { .. })
-    ));
-    // Foreign magic, snapshot given as policy, newer version.
     let mut foreign = bytes.clone();
     foreign[..8].copy_from_slice(b"PK\x03\x04abcd");
-    assert!(matches!(
-        c.load_policy(&foreign),
-        Err(PolicyError::Magic { .. })
-    ));
-    assert!(matches!(
-        c.load_policy(&a.snapshot()),
-        Err(PolicyError::Magic { .. })
-    ));
-    assert!(matches!(c.restore(&bytes), Err(PolicyError::Magic { .. })));
+    let e = named(c.load_policy(&foreign).unwrap_err(), "policy file expected");
+    assert!(
+        matches!(e, PolicyError::Frame(FrameError::Magic { .. })),
+        "{e}"
+    );
+    named(
+        c.load_policy(&a.snapshot()).unwrap_err(),
+        "policy file expected",
+    );
+    named(c.restore(&bytes).unwrap_err(), "learner snapshot expected");
     let mut newer = bytes.clone();
-    newer[8] = 4;
-    assert!(matches!(
-        c.load_policy(&newer),
-        Err(PolicyError::Version { found: 4 })
-    ));
-    // A version 2 policy (before the step factor) has this layout and still loads; a version
-    // 2 snapshot does not.
-    let mut v2 = bytes.clone();
-    v2[8] = 2;
-    let end = v2.len() - 8;
-    let sum = crate::policy_file::fnv1a64(&v2[..end]);
-    v2[end..].copy_from_slice(&sum.to_le_bytes());
-    c.load_policy(&v2).unwrap();
-    assert_eq!(c.weights(), a.weights());
-    let mut snap = a.snapshot();
-    snap[8] = 2;
-    assert!(matches!(
-        c.restore(&snap),
-        Err(PolicyError::Version { found: 2 })
-    ));
-    // A version 1 file (before draw sharing, softmax, NeASh and raw-trace settings): a
-    // clear refusal, not a misread.
-    let mut old = bytes.clone();
-    old[8] = 1;
-    let e = c.load_policy(&old).unwrap_err();
-    assert!(matches!(e, PolicyError::Version { found: 1 }), "{e}");
-    assert!(e.to_string().contains("older naodrl"), "{e}");
+    newer[8] = 5;
+    let e = named(c.load_policy(&newer).unwrap_err(), "policy file version 5");
+    assert!(
+        matches!(e, PolicyError::Frame(FrameError::Version { found: 5, .. })),
+        "{e}"
+    );
+    // The learner snapshot: the same refusals under its own name, and its older versions.
+    let snap = a.snapshot();
+    let mut bad = snap.clone();
+    bad[snap.len() / 2] ^= 1;
+    named(c.restore(&bad).unwrap_err(), "learner snapshot is corrupt");
+    named(
+        c.restore(&snap[..snap.len() - 3]).unwrap_err(),
+        "learner snapshot truncated",
+    );
+    for version in [2, 3, 5] {
+        let mut other = snap.clone();
+        other[8] = version;
+        named(c.restore(&other).unwrap_err(), "learner snapshot version");
+    }
+    // Version 2 and 3 policies (before the frame) still load, with their own checksum; a
+    // version 1 file (before draw sharing, softmax, NeASh and raw-trace settings) is refused.
+    for version in [2, 3] {
+        let old = crate::policy_file::legacy::encode(version, &file);
+        c.load_policy(&old).unwrap();
+        assert_eq!(c.weights(), a.weights());
+        let mut bad = old.clone();
+        bad[old.len() / 2] ^= 1;
+        named(c.load_policy(&bad).unwrap_err(), "legacy policy file");
+        named(
+            c.load_policy(&old[..old.len() - 1]).unwrap_err(),
+            "legacy policy file",
+        );
+    }
+    let e = named(
+        c.load_policy(&crate::policy_file::legacy::encode(1, &file))
+            .unwrap_err(),
+        "policy file version 1",
+    );
+    assert!(e.to_string().contains("older"), "{e}");
     // Wrong shape: a dribbling policy into a kicking controller.
     let d = Controller::new(dribbling(Scheme::Ind, FeatureKind::Rbf), 1).unwrap();
     assert!(matches!(
@@ -238,6 +251,22 @@ fn protocol_first_step_done_and_schedule() {
         n.step(&o, &[0.0; 3], T);
     }
     assert!((n.beta() - (-29.0f64 * 0.1).exp()).abs() < 1e-15);
+}
+
+/// Beta is the probability of taking the source's action: the schemes that share nothing
+/// (Ind, CRL, the source alone) report 0 in every episode, CoSh and NeASh its decay.
+#[test]
+fn beta_is_zero_for_the_schemes_that_share_nothing() {
+    let o = [500.0, 10.0, 20.0, 1500.0];
+    for scheme in [Scheme::Ind, Scheme::Crl, Scheme::SourceOnly] {
+        let mut c = Controller::new(hq(scheme), 3).unwrap();
+        assert_eq!(c.beta(), 0.0, "{scheme:?}");
+        c.step(&o, &[0.0; 3], T);
+        assert_eq!(c.beta(), 0.0, "{scheme:?}");
+    }
+    for scheme in [Scheme::CoSh, Scheme::NeASh] {
+        assert_eq!(Controller::new(hq(scheme), 3).unwrap().beta(), 1.0);
+    }
 }
 
 /// Synchronized CoSh: one draw for all agents, so the three agents take the source's

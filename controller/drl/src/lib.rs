@@ -1,7 +1,8 @@
 //! The learning core of naodrl: decentralized SARSA(lambda) learners with RBF features, the
 //! centralized (CRL) baseline, and the CoSh and NeASh knowledge-transfer schemes of
 //! Leottau et al., "Decentralized reinforcement learning of robot behaviors" (Algorithms 1
-//! and 2). Pure code: no FMI, no network, no I/O but policy-file bytes and paths.
+//! and 2). Pure code: no FMI, no network, no I/O but policy-file bytes and paths; of ours it
+//! imports only the generic `frame` (the framing and checksum of its files).
 //!
 //! # Brief overview
 //!
@@ -20,7 +21,7 @@
 //!   (the choices are in [`ExplorationParams`]: [`DrawSharing`], [`ExplorationRule`],
 //!   [`NeashExploit`], [`NeashSpread`]); [`schedule::Decay`]: the epsilon, tau and beta
 //!   schedules; [`actions`]: action sets and the joint set of CRL.
-//! - [`policy_file`]: the checked binary format of policies and snapshots.
+//! - [`policy_file`]: policies and snapshots as serde values in a checked `frame`.
 //! - [`bench`]: a synthetic kicking workload for `cargo bench` and `naodrl bench`.
 //!
 //! # Example

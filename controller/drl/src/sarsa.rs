@@ -115,7 +115,7 @@ impl Learner {
             n_features,
             n_actions,
             weights: written(params.initial_q, n_features * n_actions),
-            traces: Traces::new(n_features),
+            traces: Traces::new(n_features, n_actions),
             factor: first_factor(&params, n_actions),
         }
     }
@@ -195,11 +195,6 @@ impl Learner {
         }
     }
 
-    /// Row `j` of the weights: the `n_actions` weights of feature `j`.
-    fn row(&self, j: u32) -> &[f64] {
-        &self.weights[j as usize * self.n_actions..][..self.n_actions]
-    }
-
     /// `q[a] = sum_j phi_j w[j, a]` for every action (`q.len() == n_actions`; a longer `q`
     /// keeps its tail, a shorter one gets the first actions).
     ///
@@ -235,22 +230,27 @@ impl Learner {
         for (b, qb) in q[..n].chunks_mut(Q_BLOCK).enumerate() {
             let lo = b * Q_BLOCK;
             let m = qb.len();
-            let row = |j: u32| &self.row(j)[lo..lo + m];
+            let row = |j: u32| &self.weights[j as usize * self.n_actions + lo..][..m];
             let mut first = true;
             for (j, p) in idx4.clone().zip(phi4.clone()) {
-                let (r0, r1, r2, r3) = (row(j[0]), row(j[1]), row(j[2]), row(j[3]));
-                let group =
-                    |i: usize| (p[0] * r0[i] + p[1] * r1[i]) + (p[2] * r2[i] + p[3] * r3[i]);
-                if first {
-                    for (i, v) in qb.iter_mut().enumerate() {
-                        *v = 0.0 + group(i);
-                    }
-                    first = false;
-                } else {
-                    for (i, v) in qb.iter_mut().enumerate() {
-                        *v += group(i);
+                let rows = [row(j[0]), row(j[1]), row(j[2]), row(j[3])];
+                // Lanes of four with the rows zipped in: no bounds checks, one vector each;
+                // then the last `m % 4` actions one by one.
+                let (q4, qt) = qb.as_chunks_mut::<4>();
+                let [a, b, c, d] = rows.map(|r| r.as_chunks::<4>());
+                let lanes = q4.iter_mut().zip(a.0).zip(b.0).zip(c.0).zip(d.0);
+                for ((((v, a), b), c), d) in lanes {
+                    for l in 0..4 {
+                        let g = (p[0] * a[l] + p[1] * b[l]) + (p[2] * c[l] + p[3] * d[l]);
+                        v[l] = if first { 0.0 + g } else { v[l] + g };
                     }
                 }
+                let tails = qt.iter_mut().zip(a.1).zip(b.1).zip(c.1).zip(d.1);
+                for ((((v, a), b), c), d) in tails {
+                    let g = (p[0] * a + p[1] * b) + (p[2] * c + p[3] * d);
+                    *v = if first { 0.0 + g } else { *v + g };
+                }
+                first = false;
             }
             if first {
                 qb.fill(0.0);
@@ -295,14 +295,8 @@ impl Learner {
             0.0
         };
         let decay = p.gamma * p.lambda;
-        self.traces.step(
-            visit,
-            &mut self.weights,
-            self.n_actions,
-            step,
-            decay,
-            p.trace_min,
-        );
+        self.traces
+            .step(visit, &mut self.weights, step, decay, p.trace_min);
         self.advance_factor();
         delta
     }
@@ -336,9 +330,9 @@ fn written(v: f64, n: usize) -> Vec<f64> {
     w
 }
 
-/// Learners with at least this many actions take the AVX2 [`Learner::q_all`] (CRL's 4080;
-/// DRL's 16 gain nothing from the dispatch).
-const AVX2_ACTIONS: usize = 64;
+/// Learners with at least this many actions take the AVX2 [`Learner::q_all`]: CRL's 4080,
+/// and DRL's 15 to 17 since the lanes go in fours (half the vector instructions of SSE2).
+const AVX2_ACTIONS: usize = 8;
 
 /// `y += a x` over `min(y.len(), x.len())` entries, four lanes at a time (vectorised).
 #[inline(always)]
@@ -394,7 +388,7 @@ mod tests {
             let mut l = Learner::new(params(kind), 3, 1);
             let (s0, s1) = (one_hot(0), one_hot(1));
             assert_eq!(l.update(&s0, 0, 0.0, Some(l.q(&s1, 0))), 0.0);
-            assert!((l.traces().entries()[0].value - 0.72).abs() < 1e-15);
+            assert!((l.traces().triples().next().unwrap().2 - 0.72).abs() < 1e-15);
             let d = l.update(&s1, 0, 1.0, None);
             assert_eq!(d, 1.0);
             let w = l.weights();

@@ -289,13 +289,7 @@ impl Unit {
             prev_phi: self.prev.phi.clone(),
             prev_norm: self.prev.norm,
             step_factor: self.learner.step_factor(),
-            traces: self
-                .learner
-                .traces()
-                .entries()
-                .iter()
-                .map(|e| (e.feature, e.action, e.value))
-                .collect(),
+            traces: self.learner.traces().triples().collect(),
         }
     }
 

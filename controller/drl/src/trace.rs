@@ -3,14 +3,16 @@
 //! One learning step ([`Traces::step`]) visits the state's features with the action taken,
 //! applies every entry to the weights, decays it by `gamma * lambda` and drops it once its
 //! magnitude falls below `min` (so no value ever becomes subnormal), all in one pass over
-//! the entries. The visited features are first marked in a per-feature table (with the
-//! position of their activation); an entry of the visited action looks its feature up there,
-//! takes the activation and clears the mark, and the features still marked after the pass
-//! get new entries at the end. Each entry's arithmetic is exactly the visit-then-apply order
-//! (`e += phi`, `w += step * e`, `e *= decay`), each weight gets one addition, and the
-//! entries keep their order (old ones first, new ones in the state's feature order), so the
-//! pass changes only the work, not the numbers. A mark is valid only when its stamp equals
-//! the current generation, so starting a new set of marks is one increment.
+//! the entries. An entry holds its weight's index `j * n_actions + a` (the pass adds to it
+//! without recomputing it) and its action. The visited features are first marked in a
+//! per-feature table (with the position of their activation); an entry of the visited
+//! action looks its feature up there, takes the activation and clears the mark, and the
+//! features still marked after the pass get new entries at the end. Each entry's arithmetic
+//! is exactly the visit-then-apply order (`e += phi`, `w += step * e`, `e *= decay`), each
+//! weight gets one addition, and the entries keep their order (old ones first, new ones in
+//! the state's feature order), so the pass changes only the work, not the numbers. A mark
+//! is valid only when its stamp equals the current generation, so starting a new set of
+//! marks is one increment.
 
 use serde::{Deserialize, Serialize};
 
@@ -29,14 +31,12 @@ pub enum TraceKind {
 }
 
 /// One trace entry (16 bytes: a step streams through them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TraceEntry {
-    /// Feature index.
-    pub feature: u32,
-    /// Action index.
-    pub action: u32,
-    /// Trace value.
-    pub value: f64,
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    value: f64,
+    /// Index of the weight: `feature * n_actions + action`.
+    cell: u32,
+    action: u32,
 }
 
 /// The visit of one step: the state's active features and the action taken.
@@ -56,38 +56,49 @@ pub struct Visit<'a> {
 
 /// Sparse eligibility traces of one learner.
 ///
-/// Equality compares the live entries (feature, action, value, in order) only.
+/// Equality compares the shape and the live entries (feature, action, value, in order) only.
 #[derive(Clone, Debug)]
 pub struct Traces {
     /// Per feature: `[generation stamp, position in the visit]`.
     mark: Vec<[u32; 2]>,
+    n_actions: u32,
     generation: u32,
-    entries: Vec<TraceEntry>,
+    entries: Vec<Entry>,
 }
 
 impl PartialEq for Traces {
     fn eq(&self, other: &Self) -> bool {
         self.mark.len() == other.mark.len()
+            && self.n_actions == other.n_actions
             && self.entries.len() == other.entries.len()
             && self.entries.iter().zip(&other.entries).all(|(a, b)| {
-                (a.feature, a.action, a.value.to_bits()) == (b.feature, b.action, b.value.to_bits())
+                (a.cell, a.action, a.value.to_bits()) == (b.cell, b.action, b.value.to_bits())
             })
     }
 }
 
 impl Traces {
-    /// Empty traces over `n_features` features.
-    pub fn new(n_features: usize) -> Self {
+    /// Empty traces over `n_features` features and `n_actions` actions (their product fits
+    /// a `u32`, as every table below [`crate::MAX_WEIGHTS`] does).
+    pub fn new(n_features: usize, n_actions: usize) -> Self {
+        assert!(
+            u32::try_from(n_features * n_actions).is_ok(),
+            "trace table too large"
+        );
         Self {
             mark: vec![[CONSUMED, 0]; n_features],
+            n_actions: n_actions as u32,
             generation: 1,
             entries: Vec::new(),
         }
     }
 
-    /// The live entries.
-    pub fn entries(&self) -> &[TraceEntry] {
-        &self.entries
+    /// The live entries as `(feature, action, value)`, in order.
+    pub fn triples(&self) -> impl Iterator<Item = (u32, u32, f64)> + '_ {
+        let na = self.n_actions;
+        self.entries
+            .iter()
+            .map(move |e| ((e.cell - e.action) / na, e.action, e.value))
     }
 
     /// Number of live entries.
@@ -103,7 +114,7 @@ impl Traces {
     /// Bytes held (marks plus entry capacity).
     pub fn memory_bytes(&self) -> usize {
         self.mark.capacity() * std::mem::size_of::<[u32; 2]>()
-            + self.entries.capacity() * std::mem::size_of::<TraceEntry>()
+            + self.entries.capacity() * std::mem::size_of::<Entry>()
     }
 
     /// Invalidates every mark (a new generation).
@@ -120,22 +131,33 @@ impl Traces {
         self.entries.clear();
     }
 
+    /// Panics unless `weights` holds the whole table (what the pass relies on).
+    fn check_table(&self, weights: &[f64]) {
+        assert!(
+            weights.len() >= self.mark.len() * self.n_actions as usize,
+            "weight table too short"
+        );
+    }
+
+    /// The weight index of `(feature, action)`; panics when either is out of range.
+    fn cell(&self, feature: u32, action: u32) -> u32 {
+        assert!((feature as usize) < self.mark.len() && action < self.n_actions);
+        feature * self.n_actions + action
+    }
+
     /// Refreshes the trace of `(feature, action)` with `phi` according to `kind` (a linear
     /// search: for tests and snapshot restore; a learning step uses [`step`](Self::step)).
     pub fn visit(&mut self, feature: u32, action: u32, phi: f64, kind: TraceKind) {
-        match self
-            .entries
-            .iter_mut()
-            .find(|e| e.feature == feature && e.action == action)
-        {
+        let cell = self.cell(feature, action);
+        match self.entries.iter_mut().find(|e| e.cell == cell) {
             Some(e) => match kind {
                 TraceKind::Accumulating => e.value += phi,
                 TraceKind::Replacing => e.value = phi,
             },
-            None => self.entries.push(TraceEntry {
-                feature,
-                action,
+            None => self.entries.push(Entry {
                 value: phi,
+                cell,
+                action,
             }),
         }
     }
@@ -144,15 +166,9 @@ impl Traces {
     /// is `>= min` with `v.action`, then `w[j * n_actions + a] += step * e(j, a)` for every
     /// entry, then `e *= decay`, dropping entries whose magnitude falls below `min`; in one
     /// pass over the entries (module doc).
-    pub fn step(
-        &mut self,
-        v: Visit<'_>,
-        weights: &mut [f64],
-        n_actions: usize,
-        step: f64,
-        decay: f64,
-        min: f64,
-    ) {
+    pub fn step(&mut self, v: Visit<'_>, weights: &mut [f64], step: f64, decay: f64, min: f64) {
+        assert!(v.action < self.n_actions, "action out of range");
+        self.check_table(weights);
         self.new_generation();
         let g = self.generation;
         let mut repeated = false;
@@ -171,44 +187,39 @@ impl Traces {
                     self.visit(j, v.action, p, v.kind);
                 }
             }
-            self.apply_and_decay(weights, n_actions, step, decay, min);
+            self.apply_and_decay(weights, step, decay, min);
             return;
         }
-        let (mark, phi, scale, action, kind) =
-            (&mut self.mark[..], v.phi, v.scale, v.action, v.kind);
-        let refresh = |e: &mut TraceEntry| {
-            if e.action == action {
-                let m = &mut mark[e.feature as usize];
-                if m[0] == g {
-                    let p = phi[m[1] as usize] * scale;
-                    match kind {
-                        TraceKind::Accumulating => e.value += p,
-                        TraceKind::Replacing => e.value = p,
-                    }
-                    m[0] = CONSUMED;
-                }
+        let (mark, phi, scale, kind, na) =
+            (&mut self.mark[..], v.phi, v.scale, v.kind, self.n_actions);
+        let refresh = |cell: u32, e: f64| {
+            // An entry of the visited action: its feature's mark, if visited.
+            let m = &mut mark[((cell - v.action) / na) as usize];
+            if m[0] != g {
+                return e;
+            }
+            m[0] = CONSUMED;
+            let p = phi[m[1] as usize] * scale;
+            match kind {
+                TraceKind::Accumulating => e + p,
+                TraceKind::Replacing => p,
             }
         };
-        let pass = Pass {
-            n_actions,
-            step,
-            decay,
-            min,
-        };
-        pass.run(&mut self.entries, weights, refresh);
-        let a = v.action as usize;
+        let pass = Pass { step, decay, min };
+        pass.run(&mut self.entries, weights, v.action, refresh);
         for (&j, &p) in v.idx.iter().zip(v.phi) {
             if self.mark[j as usize][0] != g {
                 continue;
             }
             let p = p * v.scale;
-            weights[j as usize * n_actions + a] += step * p;
+            let cell = j * na + v.action;
+            weights[cell as usize] += step * p;
             let value = p * decay;
             if value.abs() >= min {
-                self.entries.push(TraceEntry {
-                    feature: j,
-                    action: v.action,
+                self.entries.push(Entry {
                     value,
+                    cell,
+                    action: v.action,
                 });
             }
         }
@@ -216,21 +227,10 @@ impl Traces {
 
     /// `w[j * n_actions + a] += step * e(j, a)` for every entry, then `e *= decay`, dropping
     /// entries whose magnitude falls below `min`.
-    pub fn apply_and_decay(
-        &mut self,
-        weights: &mut [f64],
-        n_actions: usize,
-        step: f64,
-        decay: f64,
-        min: f64,
-    ) {
-        let pass = Pass {
-            n_actions,
-            step,
-            decay,
-            min,
-        };
-        pass.run(&mut self.entries, weights, |_| {});
+    pub fn apply_and_decay(&mut self, weights: &mut [f64], step: f64, decay: f64, min: f64) {
+        self.check_table(weights);
+        let pass = Pass { step, decay, min };
+        pass.run(&mut self.entries, weights, NO_ACTION, |_, e| e);
     }
 
     /// Rebuilds traces from `(feature, action, value)` triples (snapshot restore); `None` if an
@@ -240,57 +240,79 @@ impl Traces {
         n_actions: usize,
         triples: &[(u32, u32, f64)],
     ) -> Option<Self> {
-        let mut t = Self::new(n_features);
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triples.len());
+        let mut t = Self::new(n_features, n_actions);
+        let mut cells: Vec<u32> = Vec::with_capacity(triples.len());
         for &(f, a, v) in triples {
             if f as usize >= n_features || a as usize >= n_actions || !v.is_finite() {
                 return None;
             }
-            pairs.push((f, a));
-            t.entries.push(TraceEntry {
-                feature: f,
-                action: a,
+            let cell = t.cell(f, a);
+            cells.push(cell);
+            t.entries.push(Entry {
                 value: v,
+                cell,
+                action: a,
             });
         }
-        pairs.sort_unstable();
-        if pairs.windows(2).any(|w| w[0] == w[1]) {
+        cells.sort_unstable();
+        if cells.windows(2).any(|w| w[0] == w[1]) {
             return None;
         }
         Some(t)
     }
 }
 
+/// An action no entry has (actions are below the `u32` table size): a pass that refreshes
+/// nothing.
+const NO_ACTION: u32 = u32::MAX;
+
 /// The constants of one pass over the entries.
 #[derive(Clone, Copy)]
 struct Pass {
-    n_actions: usize,
     step: f64,
     decay: f64,
     min: f64,
 }
 
 impl Pass {
-    /// `refresh(e)`, then `w += step * e`, `e *= decay`, and `e` kept (in order) while
+    /// For each entry: `e = refresh(cell, e)` when its action is `visited`, then
+    /// `w[cell] += step * e`, `e *= decay`, and the entry kept (in order) while
     /// `|e| >= min`. A plain loop that compacts in place: `retain_mut` would not inline the
     /// body (it has two call sites), which cost a third of the step.
     #[inline(always)]
     fn run(
         self,
-        entries: &mut Vec<TraceEntry>,
+        entries: &mut Vec<Entry>,
         weights: &mut [f64],
-        mut refresh: impl FnMut(&mut TraceEntry),
+        visited: u32,
+        mut refresh: impl FnMut(u32, f64) -> f64,
     ) {
         let es = &mut entries[..];
         let mut kept = 0;
         for i in 0..es.len() {
-            let mut e = es[i];
-            refresh(&mut e);
-            weights[e.feature as usize * self.n_actions + e.action as usize] += self.step * e.value;
-            e.value *= self.decay;
-            es[kept] = e; // kept <= i: in place, or moved down over a dropped entry
-
-            kept += usize::from(e.value.abs() >= self.min);
+            let Entry {
+                mut value,
+                cell,
+                action,
+            } = es[i];
+            if action == visited {
+                value = refresh(cell, value);
+            }
+            // SAFETY: every entry's cell is below `n_features * n_actions` (`Traces::cell`
+            // checks it, and the entries `step` appends have a marked feature and an action
+            // it checked), and `run`'s callers assert `weights` has that many values.
+            unsafe { *weights.get_unchecked_mut(cell as usize) += self.step * value };
+            value *= self.decay;
+            // SAFETY: `kept <= i < es.len()` (kept grows by at most one per entry), so this
+            // is in bounds: in place, or moved down over a dropped entry.
+            unsafe {
+                *es.get_unchecked_mut(kept) = Entry {
+                    value,
+                    cell,
+                    action,
+                }
+            };
+            kept += usize::from(value.abs() >= self.min);
         }
         entries.truncate(kept);
     }
@@ -302,17 +324,17 @@ mod tests {
 
     #[test]
     fn visit_merges_and_decay_prunes() {
-        let mut t = Traces::new(4);
+        let mut t = Traces::new(4, 3);
         t.visit(1, 0, 0.5, TraceKind::Accumulating);
         t.visit(1, 2, 0.25, TraceKind::Accumulating);
         t.visit(1, 0, 0.5, TraceKind::Accumulating);
         t.visit(3, 0, 1e-3, TraceKind::Accumulating);
         assert_eq!(t.len(), 3);
-        assert_eq!(t.entries()[0].value, 1.0);
+        assert_eq!(t.triples().next().unwrap().2, 1.0);
         t.visit(1, 0, 0.3, TraceKind::Replacing);
-        assert_eq!(t.entries()[0].value, 0.3);
+        assert_eq!(t.triples().next().unwrap().2, 0.3);
         let mut w = vec![0.0; 4 * 3];
-        t.apply_and_decay(&mut w, 3, 2.0, 0.5, 1e-3);
+        t.apply_and_decay(&mut w, 2.0, 0.5, 1e-3);
         assert_eq!(w[3], 0.6);
         assert_eq!(w[5], 0.5);
         assert_eq!(w[9], 2e-3);
@@ -321,10 +343,7 @@ mod tests {
         // Chains rebuilt: visiting again merges instead of appending.
         t.visit(1, 2, 1.0, TraceKind::Accumulating);
         assert_eq!(t.len(), 2);
-        assert_eq!(
-            t.entries().iter().find(|e| e.action == 2).unwrap().value,
-            1.125
-        );
+        assert_eq!(t.triples().find(|e| e.1 == 2).unwrap().2, 1.125);
         t.clear();
         assert!(t.is_empty());
         t.visit(1, 2, 1.0, TraceKind::Accumulating);
@@ -333,12 +352,12 @@ mod tests {
 
     #[test]
     fn traces_never_go_subnormal() {
-        let mut t = Traces::new(1);
+        let mut t = Traces::new(1, 1);
         let mut w = vec![0.0];
         t.visit(0, 0, 1.0, TraceKind::Accumulating);
         for _ in 0..10_000 {
-            t.apply_and_decay(&mut w, 1, 1e-3, 0.5, 1e-12);
-            assert!(t.entries().iter().all(|e| e.value.is_normal()));
+            t.apply_and_decay(&mut w, 1e-3, 0.5, 1e-12);
+            assert!(t.triples().all(|e| e.2.is_normal()));
         }
         assert!(t.is_empty());
     }
@@ -352,7 +371,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let (nf, na) = (40, 5);
         for kind in [TraceKind::Accumulating, TraceKind::Replacing] {
-            let (mut fast, mut slow) = (Traces::new(nf), Traces::new(nf));
+            let (mut fast, mut slow) = (Traces::new(nf, na), Traces::new(nf, na));
             let (mut wf, mut ws) = (vec![0.0; nf * na], vec![0.0; nf * na]);
             for t in 0..2000 {
                 let mut idx: Vec<u32> = (0..rng.gen_range(0..12))
@@ -371,13 +390,13 @@ mod tests {
                     kind,
                 };
                 let step = rng.gen_range(-1.0..1.0);
-                fast.step(v, &mut wf, na, step, 0.8, 1e-3);
+                fast.step(v, &mut wf, step, 0.8, 1e-3);
                 for (&j, &p) in idx.iter().zip(&phi) {
                     if p * 1.7 >= 1e-3 {
                         slow.visit(j, v.action, p * 1.7, kind);
                     }
                 }
-                slow.apply_and_decay(&mut ws, na, step, 0.8, 1e-3);
+                slow.apply_and_decay(&mut ws, step, 0.8, 1e-3);
                 assert_eq!(fast, slow, "step {t}");
                 assert!(wf.iter().zip(&ws).all(|(a, b)| a.to_bits() == b.to_bits()));
             }

@@ -1,9 +1,9 @@
 //! The messaging layer of naodrl: LCM-encoded messages, the zenoh transport, telemetry, a
 //! recorder, and the robot bridge.
 //!
-//! Messages are defined as LCM types in `controller/link/lcm/*.lcm` (package `naodrl`) and
-//! encoded in LCM's wire format by hand-written codecs checked against those files, so any
-//! LCM tool decodes them (`lcm-gen -p --ppath OUT controller/link/lcm/*.lcm` for Python,
+//! Messages are defined as LCM types in `controller/link/lcm/*.lcm` (package `naodrl`); the
+//! Rust types and their codecs are generated from those files at build time (`build.rs`,
+//! `lcmgen/`), in LCM's wire format, so any LCM tool decodes them (`lcm-gen -p --ppath OUT controller/link/lcm/*.lcm` for Python,
 //! `-c`, `-j` for C and Java). Zenoh carries them; the embedded default configuration keeps
 //! every packet on this machine (see [`session`]).
 //!
@@ -12,7 +12,8 @@
 //! - Messages: [`RobotState`], [`WalkCommand`], [`StepTelemetry`], [`EpisodeSummary`],
 //!   [`ControllerEpisode`], all [`LcmMessage`]s; decoding errors are [`LcmError`] values,
 //!   never panics.
-//! - [`lcm`]: the codec and [`lcm::fingerprint`], lcm-gen's hash computed at compile time.
+//! - [`lcm`]: the wire format the generated codecs call; their fingerprints are lcm-gen's,
+//!   computed by the generator.
 //! - [`session`]: [`LinkSession::open`] with a [`SessionConfig`] (meshed loopback peers that
 //!   meet at `tcp/127.0.0.1:7447` and survive any one leaving, 1 s lease, or a JSON5 file).
 //! - [`keys`]: the key expressions:
@@ -84,6 +85,9 @@ pub mod session;
 pub mod telemetry;
 pub mod twist;
 
+#[cfg(test)]
+#[path = "../lcmgen/mod.rs"]
+mod lcmgen;
 #[cfg(test)]
 mod zenoh_tests;
 

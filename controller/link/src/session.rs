@@ -33,6 +33,15 @@ use crate::LinkError;
 /// The default meeting endpoint of the processes of one machine.
 pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 
+/// The environment variable that moves the meeting endpoint (e.g. `tcp/127.0.0.1:17447`),
+/// for the processes that have no flag for it: the FMUs, the runner, the bench.
+pub const ENDPOINT_ENV: &str = "NAODRL_ZENOH_ENDPOINT";
+
+/// The meeting endpoint [`ENDPOINT_ENV`] asks for; unset and empty both mean none.
+pub fn endpoint_from_env() -> Option<String> {
+    std::env::var(ENDPOINT_ENV).ok().filter(|e| !e.is_empty())
+}
+
 /// The listener of a process that did not get the meeting endpoint: any free port.
 const OWN_LISTENER: &str = "tcp/127.0.0.1:0";
 
@@ -53,6 +62,22 @@ impl Default for SessionConfig {
             endpoint: DEFAULT_ENDPOINT.to_owned(),
             lease_ms: 1000,
             config_file: None,
+        }
+    }
+}
+
+impl SessionConfig {
+    /// A process's session: the meeting endpoint `endpoint` (a command's flag), else
+    /// [`ENDPOINT_ENV`]'s, else the default; a configuration file replaces the loopback
+    /// default entirely.
+    pub fn of_process(endpoint: Option<&str>, config_file: Option<PathBuf>) -> SessionConfig {
+        SessionConfig {
+            endpoint: endpoint
+                .map(str::to_owned)
+                .or_else(endpoint_from_env)
+                .unwrap_or_else(|| DEFAULT_ENDPOINT.to_owned()),
+            config_file,
+            ..SessionConfig::default()
         }
     }
 }

@@ -85,19 +85,46 @@ impl TelemetryPublisher {
     /// Offers one step; publishes it if it is the first of its group of `decimation`.
     /// Returns whether it was published.
     pub fn step(&mut self, msg: &StepTelemetry) -> Result<bool, LinkError> {
+        if !self.turn() {
+            return Ok(false);
+        }
+        self.publish(msg)?;
+        Ok(true)
+    }
+
+    /// [`step`](Self::step) with the message built by `build`, which runs only for a step
+    /// that is published: the skipped ones (nine in ten by default) then cost a counter, not
+    /// a message of four allocations and the reads that fill it.
+    pub fn step_with<E: From<LinkError>>(
+        &mut self,
+        build: impl FnOnce() -> Result<StepTelemetry, E>,
+    ) -> Result<bool, E> {
+        if !self.turn() {
+            return Ok(false);
+        }
+        self.publish(&build()?)?;
+        Ok(true)
+    }
+
+    /// Counts a step offered; whether it is the first of its group of `decimation`.
+    fn turn(&mut self) -> bool {
         self.seen += 1;
         if self.skip > 0 {
             self.skip -= 1;
-            return Ok(false);
+            return false;
         }
         self.skip = self.decimation - 1;
+        true
+    }
+
+    fn publish(&mut self, msg: &StepTelemetry) -> Result<(), LinkError> {
         let bytes = msg.encode()?;
         self.steps
             .put(bytes)
             .wait()
             .map_err(LinkError::zenoh("put step telemetry"))?;
         self.published += 1;
-        Ok(true)
+        Ok(())
     }
 
     /// Publishes the controller's view of an episode's end.

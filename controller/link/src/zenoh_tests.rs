@@ -352,3 +352,24 @@ fn a_config_file_replaces_the_default() {
         Err(LinkError::Config { path: Some(_), .. })
     ));
 }
+
+#[test]
+fn step_with_builds_only_the_steps_it_publishes() {
+    let s = LinkSession::open(&SessionConfig::loopback(27469)).unwrap();
+    let mut tp = TelemetryPublisher::new(&s, "r2", 4).unwrap();
+    let mut built = 0;
+    let published: Vec<bool> = (0..8)
+        .map(|_| {
+            tp.step_with(|| {
+                built += 1;
+                Ok::<_, LinkError>(StepTelemetry::default())
+            })
+            .unwrap()
+        })
+        .collect();
+    assert_eq!(
+        published,
+        [true, false, false, false, true, false, false, false]
+    );
+    assert_eq!((built, tp.counts()), (2, (8, 2)));
+}

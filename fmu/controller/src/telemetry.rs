@@ -17,31 +17,12 @@ use link::{ControllerEpisode, LinkSession, SessionConfig, StepTelemetry};
 
 /// What the current episode has gathered so far: part of the FMU state, so that a restored
 /// state publishes the episode it belongs to.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tally {
     /// Steps of the episode so far.
     pub steps: i64,
     /// Sum over those steps of the agents' mean reward.
     pub ret: f64,
-}
-
-impl Tally {
-    /// Its bytes, appended to the controller's snapshot (16, little-endian).
-    pub fn to_bytes(self) -> [u8; 16] {
-        let mut b = [0; 16];
-        b[..8].copy_from_slice(&self.steps.to_le_bytes());
-        b[8..].copy_from_slice(&self.ret.to_le_bytes());
-        b
-    }
-
-    /// Reads [`Tally::to_bytes`].
-    pub fn from_bytes(b: [u8; 16]) -> Tally {
-        let (steps, ret) = b.split_at(8);
-        Tally {
-            steps: i64::from_le_bytes(steps.try_into().expect("8 bytes")),
-            ret: f64::from_le_bytes(ret.try_into().expect("8 bytes")),
-        }
-    }
 }
 
 /// What the controller knows when it publishes a step.
@@ -88,13 +69,7 @@ impl Telemetry {
         decimation: u32,
         config_file: Option<PathBuf>,
     ) -> Result<Telemetry, String> {
-        let mut cfg = SessionConfig {
-            config_file,
-            ..SessionConfig::default()
-        };
-        if let Ok(endpoint) = std::env::var("NAODRL_ZENOH_ENDPOINT") {
-            cfg.endpoint = endpoint;
-        }
+        let cfg = SessionConfig::of_process(None, config_file);
         let session = LinkSession::open(&cfg).map_err(|e| format!("telemetry: {e}"))?;
         let publisher = TelemetryPublisher::new(&session, run, decimation)
             .map_err(|e| format!("telemetry: {e}"))?;
@@ -121,16 +96,19 @@ impl Telemetry {
     /// is best effort: a network problem must not stop a simulation.
     pub fn step(&mut self, s: &StepInfo<'_>) {
         let utime = now_us();
-        let _ = self.publisher.step(&StepTelemetry {
-            utime,
-            episode: saturating_i64(s.episode),
-            step: self.tally.steps,
-            scheme: self.scheme.clone(),
-            state: s.obs.to_vec(),
-            action: s.action.to_vec(),
-            reward: s.rewards.to_vec(),
-            epsilon: s.epsilon,
-            beta: s.beta,
+        let (scheme, step) = (&self.scheme, self.tally.steps);
+        let _ = self.publisher.step_with(|| {
+            Ok::<_, link::LinkError>(StepTelemetry {
+                utime,
+                episode: saturating_i64(s.episode),
+                step,
+                scheme: scheme.clone(),
+                state: s.obs.to_vec(),
+                action: s.action.to_vec(),
+                reward: s.rewards.to_vec(),
+                epsilon: s.epsilon,
+                beta: s.beta,
+            })
         });
         self.tally.steps += 1;
         self.tally.ret += s.rewards.iter().sum::<f64>() / s.rewards.len().max(1) as f64;
@@ -149,19 +127,5 @@ impl Telemetry {
             });
             self.tally = Tally::default();
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_tally_round_trips_through_its_bytes() {
-        let t = Tally {
-            steps: 41,
-            ret: -12.75,
-        };
-        assert_eq!(Tally::from_bytes(t.to_bytes()), t);
     }
 }

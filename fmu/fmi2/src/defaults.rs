@@ -6,9 +6,11 @@
 //! (fmpy's SSP master reads an SSD's ParameterBindings but does not apply them): the values
 //! are the FMU's own defaults, and a master that does set parameters still overrides them.
 //!
-//! The file has one `name = value` line per parameter (`#` starts a comment line): a Real or
-//! Integer as a number, an Enumeration as its item name, a Boolean as `true` or `false`, a
-//! String as the rest of the line after the one space that follows `=`.
+//! The file is TOML, one `name = value` key per parameter: a Real or Integer as a number, an
+//! Enumeration as its item name (a string), a Boolean as `true` or `false`, a String as a
+//! string. The FMU's binary and this file are packed together, so the file needs no version.
+
+use toml::Value;
 
 use crate::md_write::TableError;
 use crate::values::Values;
@@ -54,84 +56,69 @@ pub fn start_values_text(
     starts: &[(String, Start)],
 ) -> Result<String, TableError> {
     let vars = with_starts(vars.to_vec(), starts)?;
-    let mut out =
-        String::from("# start values of this FMU's parameters, applied at fmi2Instantiate\n");
+    let mut table = toml::Table::new();
     for (name, _) in starts {
         let var = vars
             .iter()
             .find(|v| v.name == *name)
             .expect("checked above");
-        let text = match (&var.start, &var.enumeration) {
-            (Some(Start::Integer(i)), Some(e)) => e.item(*i).unwrap_or_default().to_owned(),
-            (Some(Start::Real(x)), _) => format!("{x:?}"),
-            (Some(Start::Integer(i)), None) => i.to_string(),
-            (Some(Start::Boolean(b)), _) => b.to_string(),
-            (Some(Start::String(s)), _) => s.clone(),
+        let value = match (&var.start, &var.enumeration) {
+            (Some(Start::Integer(i)), Some(e)) => Value::from(e.item(*i).unwrap_or_default()),
+            (Some(Start::Real(x)), _) => Value::Float(*x),
+            (Some(Start::Integer(i)), None) => Value::Integer(i64::from(*i)),
+            (Some(Start::Boolean(b)), _) => Value::Boolean(*b),
+            (Some(Start::String(s)), _) => Value::from(s.as_str()),
             (None, _) => continue,
         };
-        out.push_str(&format!("{name} = {text}\n"));
+        table.insert(name.clone(), value);
     }
-    Ok(out)
+    let text = toml::to_string(&table).map_err(|e| TableError(e.to_string()))?;
+    Ok(format!(
+        "# start values of this FMU's parameters, applied at fmi2Instantiate\n{text}"
+    ))
 }
 
 /// Applies a start-values file to `values` as the master would set the parameters before
-/// initialization (same checks); `Err` names the line.
+/// initialization (same checks); `Err` names the file and the line or the parameter.
 pub(crate) fn apply(values: &mut Values, text: &str) -> Result<(), String> {
-    for (k, line) in text.lines().enumerate() {
-        let at = |m: String| format!("{START_VALUES_FILE} line {}: {m}", k + 1);
-        if line.trim().is_empty() || line.trim_start().starts_with('#') {
-            continue;
-        }
-        let (name, value) = line
-            .split_once('=')
-            .ok_or_else(|| at("expected name = value".into()))?;
-        // One space after `=` separates; a String keeps every character after it.
-        let (name, value) = (name.trim(), value.strip_prefix(' ').unwrap_or(value));
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e| format!("{START_VALUES_FILE}: {e}"))?;
+    for (name, value) in &table {
+        let at = |m: String| format!("{START_VALUES_FILE}: {name}: {m}");
         let var = values
             .variables()
             .iter()
-            .find(|v| v.name == name && v.causality == Causality::Parameter)
+            .find(|v| v.name == *name && v.causality == Causality::Parameter)
             .ok_or_else(|| at(format!("no parameter \"{name}\"")))?;
-        let vr = var.vr;
-        let bad = || {
-            at(format!(
-                "\"{value}\" is not a value of {} \"{name}\"",
-                var.var_type.name()
-            ))
-        };
-        match var.var_type {
-            VarType::Real => {
-                let x: f64 = value.trim().parse().map_err(|_| bad())?;
-                values.set_reals_checked(&[vr], &[x], false).map_err(at)?;
+        let (vr, var_type) = (var.vr, var.var_type);
+        let bad = || at(format!("{value} is not a value of {}", var_type.name()));
+        match (var_type, value) {
+            (VarType::Real, Value::Float(x)) => {
+                values.set_reals_checked(&[vr], &[*x], false).map(drop)
             }
-            VarType::Integer => {
-                let text = value.trim();
-                let i = match (&var.enumeration, text.parse::<i32>()) {
-                    (_, Ok(i)) => i,
-                    (Some(e), Err(_)) => e.value_of(text).ok_or_else(bad)?,
-                    (None, Err(_)) => return Err(bad()),
-                };
-                values
-                    .set_integers_checked(&[vr], &[i], false)
-                    .map_err(at)?;
+            (VarType::Real, Value::Integer(i)) => values
+                .set_reals_checked(&[vr], &[*i as f64], false)
+                .map(drop),
+            (VarType::Integer, Value::Integer(i)) => {
+                let i = i32::try_from(*i).map_err(|_| bad())?;
+                values.set_integers_checked(&[vr], &[i], false)
             }
-            VarType::Boolean => {
-                let b = match value.trim() {
-                    "true" => true,
-                    "false" => false,
-                    _ => return Err(bad()),
-                };
-                values
-                    .set_booleans_checked(&[vr], |_| b, false)
-                    .map_err(at)?;
+            (VarType::Integer, Value::String(item)) => {
+                let e = var.enumeration.as_ref().ok_or_else(bad)?;
+                let i = e.value_of(item).ok_or_else(bad)?;
+                values.set_integers_checked(&[vr], &[i], false)
             }
-            VarType::String => {
-                let s = std::ffi::CString::new(value).map_err(|_| bad())?;
-                values
-                    .set_strings_checked(&[vr], &[s.as_c_str()], false)
-                    .map_err(at)?;
+            (VarType::Boolean, Value::Boolean(b)) => {
+                values.set_booleans_checked(&[vr], |_| *b, false)
             }
+            (VarType::String, Value::String(s)) => {
+                let s = std::ffi::CString::new(s.as_str()).map_err(|_| bad())?;
+                values.set_strings_checked(&[vr], &[s.as_c_str()], false)
+            }
+            _ => return Err(bad()),
         }
+        .map_err(at)?;
     }
     Ok(())
 }
@@ -160,7 +147,7 @@ mod tests {
             ("label".to_owned(), Start::String(" a = b ".into())),
         ];
         let text = start_values_text(&table(), &starts).unwrap();
-        assert!(text.contains("mode = on\n"), "{text}");
+        assert!(text.contains("mode = \"on\"\n"), "{text}");
         let mut v = Values::new(table()).unwrap();
         apply(&mut v, &text).unwrap();
         assert_eq!(v.real(RealRef(0)), 0.1);
@@ -172,14 +159,18 @@ mod tests {
     }
 
     #[test]
-    fn bad_lines_are_errors_that_name_the_line() {
+    fn bad_entries_are_errors_that_name_the_parameter_or_the_line() {
         let mut v = Values::new(table()).unwrap();
         let e = apply(&mut v, "# ok\nk = -1\n").unwrap_err();
-        assert!(e.contains("line 2") && e.contains("outside"), "{e}");
+        assert!(e.contains("k: ") && e.contains("outside"), "{e}");
         let e = apply(&mut v, "y = 1\n").unwrap_err();
         assert!(e.contains("no parameter \"y\""), "{e}");
-        let e = apply(&mut v, "mode = maybe\n").unwrap_err();
-        assert!(e.contains("not a value"), "{e}");
+        let e = apply(&mut v, "mode = \"maybe\"\n").unwrap_err();
+        assert!(e.contains("not a value of Integer"), "{e}");
+        let e = apply(&mut v, "flag = 1\n").unwrap_err();
+        assert!(e.contains("not a value of Boolean"), "{e}");
+        let e = apply(&mut v, "k = 1.0\nmode = on\n").unwrap_err();
+        assert!(e.contains(START_VALUES_FILE) && e.contains("line 2"), "{e}");
         assert!(with_starts(table(), &[("k".into(), Start::Boolean(true))]).is_err());
     }
 }

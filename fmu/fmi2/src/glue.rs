@@ -3,7 +3,6 @@
 //! validates arguments before the model sees them. The C export and the native adapter both
 //! drive it, so the two behave identically.
 
-use std::ffi::CStr;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
@@ -13,20 +12,16 @@ use crate::model::{Environment, LogSink, Model, StepError};
 use crate::state::{Call, Phase};
 use crate::values::Values;
 
+mod access;
+mod fmu_state;
+mod resources;
+
+pub use fmu_state::Snapshot;
+use resources::own_starts;
+pub use resources::resource_path;
+
 /// Time comparisons accept this relative difference (masters compute times in floating point).
 pub(crate) const TIME_TOLERANCE: f64 = 1e-9;
-
-const STATE_MAGIC: &[u8; 8] = b"NDRLFMI2";
-
-/// A saved instance (the target of an `fmi2FMUstate` pointer).
-#[derive(Debug, Clone)]
-pub struct Snapshot {
-    phase: Phase,
-    time: f64,
-    terminate_requested: bool,
-    values: Values,
-    model: Option<Vec<u8>>,
-}
 
 /// One instance of `M` behind the FMI state machine.
 pub(crate) struct Component<M: Model> {
@@ -379,306 +374,15 @@ impl<M: Model> Component<M> {
         }
     }
 
-    /// Shared prologue of the setters: state check and the "initialized" flag.
-    #[inline]
-    pub(crate) fn set_with(
-        &mut self,
-        call: Call,
-        f: impl FnOnce(&mut Values, bool) -> Result<(), String>,
-    ) -> Status {
-        if let Err(s) = self.check(call) {
-            return s;
-        }
-        let initialized = self.phase.initialized();
-        match f(&mut self.values, initialized) {
-            Ok(()) => {
-                // What the preview was built from has changed.
-                self.preview = None;
-                Status::Ok
-            }
-            Err(e) => self.fail(call, Status::Error, &e),
-        }
-    }
-
-    /// Shared prologue of the getters.
-    #[inline]
-    pub(crate) fn get_with(
-        &mut self,
-        call: Call,
-        f: impl FnOnce(&Values) -> Result<(), String>,
-    ) -> Status {
-        if let Err(s) = self.check(call) {
-            return s;
-        }
-        if let Err(s) = self.preview_outputs(call) {
-            return s;
-        }
-        match f(&self.values) {
-            Ok(()) => Status::Ok,
-            Err(e) => self.fail(call, Status::Error, &e),
-        }
-    }
-
-    /// `fmi2SetReal`: a non-finite input is stored and answered with `fmi2Warning`.
-    pub(crate) fn set_reals(&mut self, vrs: &[u32], xs: &[f64]) -> Status {
-        let mut warning = None;
-        let status = self.set_with(Call::SetReal, |v, init| {
-            warning = v.set_reals_checked(vrs, xs, init)?;
-            Ok(())
-        });
-        match warning {
-            Some(w) if status == Status::Ok => self.fail(Call::SetReal, Status::Warning, &w),
-            _ => status,
-        }
-    }
-    pub(crate) fn set_integers(&mut self, vrs: &[u32], xs: &[i32]) -> Status {
-        self.set_with(Call::SetInteger, |v, init| {
-            v.set_integers_checked(vrs, xs, init)
-        })
-    }
-    pub(crate) fn set_booleans(&mut self, vrs: &[u32], xs: impl Fn(usize) -> bool) -> Status {
-        self.set_with(Call::SetBoolean, |v, init| {
-            v.set_booleans_checked(vrs, xs, init)
-        })
-    }
-    pub(crate) fn set_strings(&mut self, vrs: &[u32], xs: &[&CStr]) -> Status {
-        self.set_with(Call::SetString, |v, init| {
-            v.set_strings_checked(vrs, xs, init)
-        })
-    }
-    pub(crate) fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_with(Call::GetReal, |v| v.get_reals(vrs, out))
-    }
-    pub(crate) fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_with(Call::GetInteger, |v| v.get_integers(vrs, out))
-    }
-    pub(crate) fn get_booleans(&mut self, vrs: &[u32], put: impl FnMut(usize, bool)) -> Status {
-        self.get_with(Call::GetBoolean, |v| v.get_booleans(vrs, put))
-    }
-
     /// `fmi2GetBooleanStatus(fmi2Terminated)`.
     pub(crate) fn terminate_requested(&self) -> bool {
         self.terminate_requested
     }
-
-    fn no_state(&self, call: Call) -> Option<Status> {
-        let caps = M::CAPABILITIES;
-        let serializing = matches!(
-            call,
-            Call::SerializeFmuState | Call::DeSerializeFmuState | Call::SerializedFmuStateSize
-        );
-        if !caps.get_and_set_state {
-            return Some(self.fail(
-                call,
-                Status::Error,
-                "not allowed: the model does not support FMU states (canGetAndSetFMUstate=false)",
-            ));
-        }
-        if serializing && !caps.serialize_state {
-            return Some(self.fail(
-                call,
-                Status::Error,
-                "not allowed: the model cannot serialize FMU states (canSerializeFMUstate=false)",
-            ));
-        }
-        self.check(call).err()
-    }
-
-    pub(crate) fn get_state(&mut self) -> Result<Snapshot, Status> {
-        let call = Call::GetFmuState;
-        if let Some(s) = self.no_state(call) {
-            return Err(s);
-        }
-        let model = match self.guarded(|c| c.model.as_ref().map(M::save).transpose()) {
-            Ok(m) => m,
-            Err(e) => return Err(self.fail(call, Status::Error, &e)),
-        };
-        Ok(Snapshot {
-            phase: self.phase,
-            time: self.time,
-            terminate_requested: self.terminate_requested,
-            values: self.values.clone(),
-            model,
-        })
-    }
-
-    pub(crate) fn set_state(&mut self, snap: &Snapshot) -> Status {
-        let call = Call::SetFmuState;
-        if let Some(s) = self.no_state(call) {
-            return s;
-        }
-        // A live model is restored in place (it may keep what is not part of its state);
-        // otherwise one is built from the bytes. A failed restore leaves the old model.
-        let model = self.guarded(|c| match (&snap.model, c.model.take()) {
-            (Some(bytes), Some(mut m)) => {
-                let env = c.env();
-                let restored = m.restore(&snap.values, &env, bytes);
-                c.model = Some(m);
-                restored.map(|()| c.model.take())
-            }
-            (Some(bytes), None) => M::load(&snap.values, &c.env(), bytes).map(Some),
-            (None, m) => {
-                c.model = m;
-                Ok(None)
-            }
-        });
-        match model {
-            Ok(model) => {
-                self.model = model;
-                self.phase = snap.phase;
-                self.time = snap.time;
-                self.terminate_requested = snap.terminate_requested;
-                self.values = snap.values.clone();
-                Status::Ok
-            }
-            Err(e) => self.fail(call, Status::Error, &e),
-        }
-    }
-
-    pub(crate) fn serialize(&self, snap: &Snapshot) -> Result<Vec<u8>, Status> {
-        if let Some(s) = self.no_state(Call::SerializeFmuState) {
-            return Err(s);
-        }
-        let guid = M::info().guid;
-        let mut out = Vec::with_capacity(64);
-        out.extend_from_slice(STATE_MAGIC);
-        out.extend_from_slice(&(guid.len() as u64).to_le_bytes());
-        out.extend_from_slice(guid.as_bytes());
-        out.push(snap.phase.to_byte());
-        out.push(u8::from(snap.terminate_requested));
-        out.extend_from_slice(&snap.time.to_le_bytes());
-        snap.values.write_bytes(&mut out);
-        match &snap.model {
-            Some(m) => {
-                out.push(1);
-                out.extend_from_slice(&(m.len() as u64).to_le_bytes());
-                out.extend_from_slice(m);
-            }
-            None => out.push(0),
-        }
-        Ok(out)
-    }
-
-    pub(crate) fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot, Status> {
-        let call = Call::DeSerializeFmuState;
-        if let Some(s) = self.no_state(call) {
-            return Err(s);
-        }
-        self.parse_state(bytes)
-            .map_err(|e| self.fail(call, Status::Error, &e))
-    }
-
-    fn parse_state(&self, mut input: &[u8]) -> Result<Snapshot, String> {
-        fn take<'a>(input: &mut &'a [u8], n: usize) -> Result<&'a [u8], String> {
-            if input.len() < n {
-                return Err("the serialized state is truncated".into());
-            }
-            let (head, tail) = input.split_at(n);
-            *input = tail;
-            Ok(head)
-        }
-        fn len(input: &mut &[u8]) -> Result<usize, String> {
-            let b: [u8; 8] = take(input, 8)?.try_into().map_err(|_| "bad length")?;
-            usize::try_from(u64::from_le_bytes(b)).map_err(|_| "length too large".into())
-        }
-        if take(&mut input, 8)? != STATE_MAGIC {
-            return Err("the bytes are not a serialized state of this glue".into());
-        }
-        let n = len(&mut input)?;
-        let guid = take(&mut input, n)?;
-        if guid != M::info().guid.as_bytes() {
-            return Err("the serialized state belongs to another model (GUID differs)".into());
-        }
-        let phase = Phase::from_byte(take(&mut input, 1)?[0]).ok_or("bad phase byte")?;
-        let terminate_requested = take(&mut input, 1)?[0] != 0;
-        let time = f64::from_le_bytes(take(&mut input, 8)?.try_into().map_err(|_| "bad time")?);
-        let mut values = self.values.clone();
-        values.read_bytes(&mut input)?;
-        let model = match take(&mut input, 1)?[0] {
-            0 => None,
-            _ => {
-                let n = len(&mut input)?;
-                Some(take(&mut input, n)?.to_vec())
-            }
-        };
-        if !input.is_empty() {
-            return Err(format!(
-                "{} trailing bytes after the serialized state",
-                input.len()
-            ));
-        }
-        Ok(Snapshot {
-            phase,
-            time,
-            terminate_requested,
-            values,
-            model,
-        })
-    }
-}
-
-/// Applies the FMU's own start values, if its resources carry them (see `defaults`).
-fn own_starts(values: &mut Values, resource_dir: Option<&std::path::Path>) -> Result<(), String> {
-    let Some(path) = resource_dir
-        .map(|d| d.join(crate::START_VALUES_FILE))
-        .filter(|p| p.is_file())
-    else {
-        return Ok(());
-    };
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    crate::defaults::apply(values, &text)
-}
-
-/// Turns an `fmuResourceLocation` URI (`file:///a/b%20c`, `file:/a/b`, `file://localhost/a`)
-/// into a path; `None` for anything else.
-pub fn resource_path(uri: &str) -> Option<PathBuf> {
-    let rest = uri.strip_prefix("file:")?;
-    let rest = if let Some(r) = rest.strip_prefix("//") {
-        // authority: empty or localhost
-        let slash = r.find('/')?;
-        let (host, path) = r.split_at(slash);
-        if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
-            return None;
-        }
-        path
-    } else {
-        rest
-    };
-    if !rest.starts_with('/') {
-        return None;
-    }
-    let bytes = rest.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' {
-            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
-    }
-    use std::os::unix::ffi::OsStringExt;
-    Some(PathBuf::from(std::ffi::OsString::from_vec(out)))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn resource_uris_of_every_form_decode() {
-        let want = Some(PathBuf::from("/tmp/a b/resources"));
-        assert_eq!(resource_path("file:///tmp/a%20b/resources"), want);
-        assert_eq!(resource_path("file:/tmp/a%20b/resources"), want);
-        assert_eq!(resource_path("file://localhost/tmp/a%20b/resources"), want);
-        assert_eq!(resource_path("file://server/x"), None);
-        assert_eq!(resource_path("http://x/y"), None);
-        assert_eq!(resource_path("file:///bad%2"), None);
-        assert_eq!(resource_path("file:relative"), None);
-    }
 
     #[test]
     fn times_compare_with_a_tolerance() {

@@ -13,6 +13,10 @@
 //!   boundary. A model declares what it can do in [`Capabilities`]; Enumeration variables
 //!   ([`Variable::enumeration`], read back with [`Values::item`]) get their `TypeDefinitions`.
 //!   In Initialization Mode the outputs read are the model's initial values for what was set.
+//! - [`Table`]: a model's declarative table, each [`Row`] a variable and the field of the
+//!   model's configuration it sets and reads; [`Table::apply`] sets what the master set
+//!   ([`Values::given`]: a value it did not set is `None`, not a start value in disguise), the
+//!   start values come from a default configuration, and [`markdown`] renders it for a README.
 //! - [`model_description`] writes `modelDescription.xml` from the same table;
 //!   `ModelDescription::parse` reads one back, leniently (feature `import`).
 //! - Feature `import` (the importer's dependencies: libloading, zip, quick-xml, tempfile; an FMU
@@ -83,6 +87,7 @@ pub mod ffi;
 mod glue;
 #[cfg(feature = "import")]
 mod import;
+pub mod items;
 mod log;
 mod macros;
 #[cfg(feature = "import")]
@@ -92,6 +97,7 @@ mod model;
 mod native;
 #[cfg(feature = "import")]
 pub mod package;
+mod param;
 mod slave;
 mod state;
 mod values;
@@ -114,6 +120,10 @@ pub use md_read::{
 pub use md_write::{model_description, model_description_with, TableError};
 pub use model::{Capabilities, DefaultExperiment, Environment, Model, ModelInfo, StepError};
 pub use native::NativeInstance;
+pub use param::{
+    between_markers, check_between_markers, markdown, replace_between_markers,
+    write_between_markers, Row, Table,
+};
 pub use slave::{Slave, StepOutcome};
 pub use state::{Call, Phase};
 pub use values::{BooleanRef, IntegerRef, RealRef, StringRef, Values, MAX_VALUE_REFERENCE};

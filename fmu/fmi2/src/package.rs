@@ -17,14 +17,44 @@ pub enum Resource<'a> {
     Path(&'a Path),
 }
 
+/// How the files of an archive are kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compression {
+    /// Deflated: the smallest FMU, for one that is handed on.
+    Deflated,
+    /// Stored as they are, for an FMU unpacked on the same machine at once (a run's own):
+    /// packing and unpacking are copies, where deflating the 15 MB controller binary took
+    /// 4 G instructions and each unpacking 0.3 G.
+    Stored,
+}
+
 /// Writes `out` as an FMU: `modelDescription.xml`, `binaries/linux64/<model_identifier>.so`
-/// (a copy of `binary`) and `resources/<name>` for each resource.
+/// (a copy of `binary`) and `resources/<name>` for each resource, deflated.
 pub fn write_fmu(
     out: &Path,
     model_description_xml: &str,
     binary: &Path,
     model_identifier: &str,
     resources: &[(&str, Resource<'_>)],
+) -> Result<(), PackageError> {
+    write_fmu_with(
+        out,
+        model_description_xml,
+        binary,
+        model_identifier,
+        resources,
+        Compression::Deflated,
+    )
+}
+
+/// [`write_fmu`] with the files kept as `compression` says.
+pub fn write_fmu_with(
+    out: &Path,
+    model_description_xml: &str,
+    binary: &Path,
+    model_identifier: &str,
+    resources: &[(&str, Resource<'_>)],
+    compression: Compression,
 ) -> Result<(), PackageError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -49,7 +79,10 @@ pub fn write_fmu(
     let so = std::fs::read(binary).map_err(io(binary))?;
     let file = File::create(out).map_err(io(out))?;
     let mut zip = zip::ZipWriter::new(file);
-    let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let opts = SimpleFileOptions::default().compression_method(match compression {
+        Compression::Deflated => zip::CompressionMethod::Deflated,
+        Compression::Stored => zip::CompressionMethod::Stored,
+    });
     let mut put = |name: &str, bytes: &[u8]| -> Result<(), PackageError> {
         zip.start_file(name, opts).map_err(zerr)?;
         zip.write_all(bytes).map_err(io(out))
@@ -112,5 +145,21 @@ mod tests {
         assert_eq!(s, "hi");
         let bad = write_fmu(&out, "", &so, "X", &[("../evil", Resource::Bytes(b""))]);
         assert!(matches!(bad, Err(PackageError::ResourceName(_))));
+    }
+
+    #[test]
+    fn a_stored_fmu_holds_the_same_files_uncompressed() {
+        let dir = tempfile::tempdir().unwrap();
+        let so = dir.path().join("libx.so");
+        std::fs::write(&so, [7u8; 4096]).unwrap();
+        let out = dir.path().join("X.fmu");
+        let res = [("r.txt", Resource::Bytes(b"hi"))];
+        write_fmu_with(&out, "<x/>", &so, "X", &res, Compression::Stored).unwrap();
+        let mut zip = zip::ZipArchive::new(File::open(&out).unwrap()).unwrap();
+        let mut bin = zip.by_name("binaries/linux64/X.so").unwrap();
+        assert_eq!(bin.compression(), zip::CompressionMethod::Stored);
+        let mut bytes = Vec::new();
+        bin.read_to_end(&mut bytes).unwrap();
+        assert_eq!(bytes, [7u8; 4096]);
     }
 }

@@ -2,8 +2,10 @@
 //! phase allows (FMI 2.0.4, section 4.2.4, "State Machine of Calling Sequence from Master to
 //! Slave").
 
+use serde::{Deserialize, Serialize};
+
 /// The phase of an instance.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Phase {
     /// After `fmi2Instantiate` (or `fmi2Reset`).
     Instantiated,
@@ -30,29 +32,6 @@ impl Phase {
             Phase::Terminated => "terminated",
             Phase::Error => "error",
         }
-    }
-
-    pub(crate) fn to_byte(self) -> u8 {
-        match self {
-            Phase::Instantiated => 0,
-            Phase::InitializationMode => 1,
-            Phase::StepComplete => 2,
-            Phase::StepFailed => 3,
-            Phase::Terminated => 4,
-            Phase::Error => 5,
-        }
-    }
-
-    pub(crate) fn from_byte(b: u8) -> Option<Phase> {
-        Some(match b {
-            0 => Phase::Instantiated,
-            1 => Phase::InitializationMode,
-            2 => Phase::StepComplete,
-            3 => Phase::StepFailed,
-            4 => Phase::Terminated,
-            5 => Phase::Error,
-            _ => return None,
-        })
     }
 
     /// Whether the model has been built (initialization finished).
@@ -216,9 +195,7 @@ mod tests {
             Terminated,
             Error,
         ] {
-            assert_eq!(Phase::from_byte(p.to_byte()), Some(p));
             assert!(!Call::CancelStep.allowed_in(p));
         }
-        assert_eq!(Phase::from_byte(9), None);
     }
 }

@@ -7,6 +7,8 @@
 use std::ffi::{CStr, CString};
 use std::sync::Arc;
 
+use serde::{Deserialize, Serialize};
+
 use crate::variable::{check_table, Start, VarType, Variable};
 
 /// Value references above this are refused (the per-type lookup tables are dense).
@@ -85,6 +87,9 @@ pub struct Values {
     integers: Vec<i32>,
     booleans: Vec<bool>,
     strings: Vec<CString>,
+    /// Per variable (table order): the master set it (fmi2Set*, or the FMU's start-values
+    /// file), so a model can tell a value it was given from a start value.
+    given: Vec<bool>,
 }
 
 impl Values {
@@ -96,6 +101,7 @@ impl Values {
             integers: vec![0; table.var_of[1].len()],
             booleans: vec![false; table.var_of[2].len()],
             strings: vec![CString::default(); table.var_of[3].len()],
+            given: vec![false; table.vars.len()],
             table,
         };
         values.reset()?;
@@ -105,6 +111,7 @@ impl Values {
     /// Puts every variable back to its start value.
     pub(crate) fn reset(&mut self) -> Result<(), String> {
         let table = Arc::clone(&self.table);
+        self.given.fill(false);
         for v in &table.vars {
             let s = table.slot(v.var_type, v.vr).unwrap_or(0);
             match &v.start {
@@ -129,6 +136,53 @@ impl Values {
     /// The variable table.
     pub fn variables(&self) -> &[Variable] {
         &self.table.vars
+    }
+
+    fn index(&self, t: VarType, vr: u32) -> Option<usize> {
+        let s = self.table.slot(t, vr)?;
+        Some(self.table.var_of[type_index(t)][s] as usize)
+    }
+
+    fn mark_given(&mut self, t: VarType, vr: u32) {
+        if let Some(i) = self.index(t, vr) {
+            self.given[i] = true;
+        }
+    }
+
+    /// Sets the variable `name` before initialization as a master would: checked like
+    /// `fmi2Set*`, and given from then on (for tests and in-process masters).
+    pub fn set_by_name(&mut self, name: &str, value: Start) -> Result<(), String> {
+        let var = self
+            .variables()
+            .iter()
+            .find(|v| v.name == name)
+            .ok_or_else(|| format!("no variable \"{name}\""))?;
+        let vr = var.vr;
+        match (var.var_type, value) {
+            (VarType::Real, Start::Real(x)) => self.set_reals_checked(&[vr], &[x], false).map(drop),
+            (VarType::Integer, Start::Integer(x)) => self.set_integers_checked(&[vr], &[x], false),
+            (VarType::Boolean, Start::Boolean(x)) => self.set_booleans_checked(&[vr], |_| x, false),
+            (VarType::String, Start::String(x)) => {
+                let c = CString::new(x).map_err(|_| format!("{name}: a NUL byte"))?;
+                self.set_strings_checked(&[vr], &[c.as_c_str()], false)
+            }
+            (t, v) => Err(format!("{name} is {}, not {v:?}", t.name())),
+        }
+    }
+
+    /// The value of `var` if the master set it (`None`: it holds its start value, or the
+    /// model's), typed; an Enumeration's value is its Integer.
+    pub fn given(&self, var: &Variable) -> Option<Start> {
+        let i = self.index(var.var_type, var.vr)?;
+        if !self.given[i] {
+            return None;
+        }
+        Some(match var.var_type {
+            VarType::Real => Start::Real(self.real(RealRef(var.vr))),
+            VarType::Integer => Start::Integer(self.integer(IntegerRef(var.vr))),
+            VarType::Boolean => Start::Boolean(self.boolean(BooleanRef(var.vr))),
+            VarType::String => Start::String(self.string(StringRef(var.vr)).to_owned()),
+        })
     }
 
     /// A Real value (NaN for a handle that is not in the table).
@@ -277,6 +331,7 @@ impl Values {
         }
         for (&vr, &x) in vrs.iter().zip(xs) {
             self.set_real(RealRef(vr), x);
+            self.mark_given(VarType::Real, vr);
         }
         Ok(warning)
     }
@@ -293,6 +348,7 @@ impl Values {
         }
         for (&vr, &x) in vrs.iter().zip(xs) {
             self.set_integer(IntegerRef(vr), x);
+            self.mark_given(VarType::Integer, vr);
         }
         Ok(())
     }
@@ -309,6 +365,7 @@ impl Values {
         }
         for (i, &vr) in vrs.iter().enumerate() {
             self.set_boolean(BooleanRef(vr), xs(i));
+            self.mark_given(VarType::Boolean, vr);
         }
         Ok(())
     }
@@ -333,6 +390,7 @@ impl Values {
             if let Some(s) = self.table.slot(VarType::String, vr) {
                 self.strings[s] = (*x).to_owned();
             }
+            self.mark_given(VarType::String, vr);
         }
         Ok(())
     }
@@ -381,135 +439,60 @@ impl Values {
         Ok(&self.strings[s])
     }
 
-    /// Appends the values in a portable byte form (little endian, strings length-prefixed).
-    pub(crate) fn write_bytes(&self, out: &mut Vec<u8>) {
-        for x in &self.reals {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-        for x in &self.integers {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-        out.extend(self.booleans.iter().map(|&b| u8::from(b)));
-        for s in &self.strings {
-            let b = s.as_bytes();
-            out.extend_from_slice(&(b.len() as u64).to_le_bytes());
-            out.extend_from_slice(b);
+    /// The values alone, for a serialized FMU state.
+    pub(crate) fn stored(&self) -> StoredValues {
+        StoredValues {
+            reals: self.reals.clone(),
+            integers: self.integers.clone(),
+            booleans: self.booleans.clone(),
+            strings: self.strings.clone(),
+            given: self.given.clone(),
         }
     }
 
-    /// Reads what [`Values::write_bytes`] wrote, advancing `input`.
-    pub(crate) fn read_bytes(&mut self, input: &mut &[u8]) -> Result<(), String> {
-        let mut next = |n: usize| -> Result<&[u8], String> {
-            if input.len() < n {
-                return Err("the serialized state is truncated".into());
-            }
-            let (head, tail) = input.split_at(n);
-            *input = tail;
-            Ok(head)
-        };
-        let mut reals = self.reals.clone();
-        for x in &mut reals {
-            *x = f64::from_le_bytes(next(8)?.try_into().map_err(|_| "bad real")?);
+    /// Takes back [`Values::stored`]; `Err` (and nothing changed) when they do not fit this
+    /// table.
+    pub(crate) fn restore_stored(&mut self, s: StoredValues) -> Result<(), String> {
+        let want = [
+            self.reals.len(),
+            self.integers.len(),
+            self.booleans.len(),
+            self.strings.len(),
+        ];
+        let found = [
+            s.reals.len(),
+            s.integers.len(),
+            s.booleans.len(),
+            s.strings.len(),
+        ];
+        if found != want {
+            return Err(format!(
+                "{found:?} Real, Integer, Boolean and String values, this model has {want:?}"
+            ));
         }
-        let mut integers = self.integers.clone();
-        for x in &mut integers {
-            *x = i32::from_le_bytes(next(4)?.try_into().map_err(|_| "bad integer")?);
+        if s.given.len() != self.given.len() {
+            return Err("the stored values do not say which the master set".into());
         }
-        let booleans: Vec<bool> = next(self.booleans.len())?.iter().map(|&b| b != 0).collect();
-        let mut strings = Vec::with_capacity(self.strings.len());
-        for _ in 0..self.strings.len() {
-            let n = u64::from_le_bytes(next(8)?.try_into().map_err(|_| "bad length")?);
-            let n = usize::try_from(n).map_err(|_| "string length too large")?;
-            let s =
-                CString::new(next(n)?).map_err(|_| "a serialized string contains a NUL byte")?;
-            strings.push(s);
-        }
-        self.reals = reals;
-        self.integers = integers;
-        self.booleans = booleans;
-        self.strings = strings;
+        self.reals = s.reals;
+        self.integers = s.integers;
+        self.booleans = s.booleans;
+        self.strings = s.strings;
+        self.given = s.given;
         Ok(())
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn table() -> Vec<Variable> {
-        vec![
-            Variable::real("k", 0)
-                .parameter()
-                .start(2.0)
-                .min(0.0)
-                .max(10.0),
-            Variable::real("u", 7).input(),
-            Variable::real("y", 3).output(),
-            Variable::integer("n", 0).output(),
-            Variable::boolean("on", 1).tunable().start(true),
-            Variable::string("label", 2).parameter().start("hi"),
-        ]
-    }
-
-    #[test]
-    fn starts_and_model_side_access() {
-        let mut v = Values::new(table()).unwrap();
-        assert_eq!(v.real(RealRef(0)), 2.0);
-        assert!(v.boolean(BooleanRef(1)));
-        assert_eq!(v.string(StringRef(2)), "hi");
-        assert!(v.real(RealRef(5)).is_nan());
-        v.set_real(RealRef(3), 4.5);
-        v.set_integer(IntegerRef(0), -3);
-        assert_eq!(v.real(RealRef(3)), 4.5);
-        let mut out = [0; 1];
-        v.get_integers(&[0], &mut out).unwrap();
-        assert_eq!(out, [-3]);
-        v.reset().unwrap();
-        assert_eq!(v.real(RealRef(3)), 0.0);
-    }
-
-    #[test]
-    fn checked_sets_validate_everything_first() {
-        let mut v = Values::new(table()).unwrap();
-        let e = v
-            .set_reals_checked(&[7, 0], &[1.0, 11.0], false)
-            .unwrap_err();
-        assert!(e.contains("\"k\" (vr 0)") && e.contains("outside"), "{e}");
-        assert_eq!(v.real(RealRef(7)), 0.0, "nothing stored on error");
-        let e = v.set_reals_checked(&[0], &[f64::NAN], false).unwrap_err();
-        assert!(e.contains("not finite"), "{e}");
-        let w = v.set_reals_checked(&[7], &[f64::NAN], false).unwrap();
-        assert!(w.is_some_and(|w| w.contains("input \"u\"")));
-        assert!(
-            v.real(RealRef(7)).is_nan(),
-            "an input's NaN reaches the model"
-        );
-        let e = v.set_reals_checked(&[3], &[1.0], false).unwrap_err();
-        assert!(e.contains("causality output"), "{e}");
-        let e = v.set_reals_checked(&[0], &[1.0], true).unwrap_err();
-        assert!(e.contains("after initialization"), "{e}");
-        let e = v.set_reals_checked(&[99], &[1.0], true).unwrap_err();
-        assert!(e.contains("unknown value reference 99"), "{e}");
-        assert_eq!(v.set_reals_checked(&[7, 0], &[1.5, 3.0], false), Ok(None));
-        assert_eq!((v.real(RealRef(7)), v.real(RealRef(0))), (1.5, 3.0));
-        v.set_booleans_checked(&[1], |_| false, true).unwrap();
-        assert!(!v.boolean(BooleanRef(1)));
-    }
-
-    #[test]
-    fn bytes_round_trip_and_truncation_is_an_error() {
-        let mut v = Values::new(table()).unwrap();
-        v.set_real(RealRef(3), -0.125);
-        v.set_string(StringRef(2), "déjà vu");
-        let mut bytes = Vec::new();
-        v.write_bytes(&mut bytes);
-        let mut w = Values::new(table()).unwrap();
-        let mut input = bytes.as_slice();
-        w.read_bytes(&mut input).unwrap();
-        assert!(input.is_empty());
-        assert_eq!(w.real(RealRef(3)), -0.125);
-        assert_eq!(w.string(StringRef(2)), "déjà vu");
-        let mut short = &bytes[..bytes.len() - 1];
-        assert!(w.read_bytes(&mut short).is_err());
-    }
+/// Every variable's value in value-reference order per type, without the table.
+#[derive(Debug, Serialize, Deserialize)]
+pub(crate) struct StoredValues {
+    reals: Vec<f64>,
+    integers: Vec<i32>,
+    booleans: Vec<bool>,
+    strings: Vec<CString>,
+    /// Which of them the master set (see [`Values::given`]).
+    given: Vec<bool>,
 }
+
+#[cfg(test)]
+#[path = "values_tests.rs"]
+mod tests;

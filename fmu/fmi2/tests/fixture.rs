@@ -320,17 +320,21 @@ fn serialized_state_round_trips_into_another_instance() {
     );
     let s = b.get_state().unwrap();
     let again = b.serialize(&s).unwrap();
-    assert!(
-        b.deserialize(&again[..again.len() - 3]).is_err(),
-        "truncated bytes are refused"
-    );
-    let mut garbage = again.clone();
-    garbage[0] ^= 0xff;
-    expect_err(
-        b.deserialize(&garbage),
-        Status::Error,
-        "not a serialized state",
-    );
+    // A corrupt state is refused by fmi2DeSerializeFMUstate with fmi2Error, the format named.
+    let flipped = |at: usize, mask: u8| {
+        let mut bad = again.clone();
+        bad[at] ^= mask;
+        bad
+    };
+    let refusals = [
+        (again[..again.len() - 3].to_vec(), "FMU state truncated"),
+        (flipped(again.len() / 2, 1), "FMU state is corrupt"),
+        (flipped(8, 0x07), "FMU state version"),
+        (flipped(0, 0xff), "FMU state expected"),
+    ];
+    for (bytes, message) in refusals {
+        expect_err(b.deserialize(&bytes), Status::Error, message);
+    }
     b.free_state(s).unwrap();
 }
 

@@ -11,8 +11,9 @@
 /// communication points in floating point, e.g. 0.12 + 0.08 = 0.19999999999999998).
 const TOLERANCE: f64 = 1e-9;
 
-/// Where the plant stands within its walk period, and the command it executes.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// Where the plant stands within its walk period, and the command it executes: part of the
+/// plant's FMU state.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct WalkClock {
     /// Time since the last boundary (s), in `[0, period)`.
     phase: f64,
@@ -66,38 +67,6 @@ impl WalkClock {
         }
         out
     }
-
-    /// The clock as fixed-size bytes, for an FMU state.
-    pub(crate) fn to_bytes(self) -> [u8; 33] {
-        let mut out = [0u8; 33];
-        out[..8].copy_from_slice(&self.phase.to_le_bytes());
-        if let Some(c) = self.latched {
-            out[8] = 1;
-            for (k, x) in c.iter().enumerate() {
-                out[9 + 8 * k..17 + 8 * k].copy_from_slice(&x.to_le_bytes());
-            }
-        }
-        out
-    }
-
-    /// Reads [`WalkClock::to_bytes`] back; `None` for bytes it did not write.
-    pub(crate) fn from_bytes(bytes: &[u8]) -> Option<WalkClock> {
-        let f = |k: usize| -> Option<f64> {
-            Some(f64::from_le_bytes(bytes.get(k..k + 8)?.try_into().ok()?))
-        };
-        if bytes.len() != 33 {
-            return None;
-        }
-        let latched = match bytes[8] {
-            0 => None,
-            1 => Some([f(9)?, f(17)?, f(25)?]),
-            _ => return None,
-        };
-        Some(WalkClock {
-            phase: f(0)?,
-            latched,
-        })
-    }
 }
 
 #[cfg(test)]
@@ -120,14 +89,6 @@ mod tests {
             })
             .collect();
         (advances, ran)
-    }
-
-    #[test]
-    fn the_clock_round_trips_through_bytes() {
-        let mut clock = WalkClock::default();
-        clock.advance(0.2, 0.12, [1.0, -2.0, 3.5], |_| false);
-        assert_eq!(WalkClock::from_bytes(&clock.to_bytes()), Some(clock));
-        assert_eq!(WalkClock::from_bytes(&[0; 5]), None);
     }
 
     #[test]

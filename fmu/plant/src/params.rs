@@ -1,303 +1,551 @@
-//! Parameters shared by the soccer tasks: the walk, the realism switches and the ball/push model.
+//! The plant's table: one [`fmi2::Row`] per variable, each parameter with the field of
+//! [`PlantConfig`] it sets and reads.
 //!
-//! Every constant is a named field; its doc gives the unit, the typical value and its source
-//! ("notes" is `shared/research-notes.md`, the authors' 2D simulator and the NAO facts).
+//! Precedence, lowest first: the preset that `task` and `model` choose
+//! ([`PlantConfig::kicking`], [`DribblingModel::params`]); the `config` string, which
+//! replaces that preset whole; every other parameter the master set. A parameter the master
+//! did not set keeps what lies under it, so a switch goes either way over a `config` string.
 
-use serde::{Deserialize, Serialize};
+use fmi2::{Row, Table, Values, Variable};
+use serde::Serialize;
 
-use crate::config::{check_range, ConfigError};
+use crate::fmu::vr::*;
+use crate::preset::model_items;
+use fmi2::items::{items, name};
+use nao_plant::Task;
+use nao_plant::{
+    DribbleReward, EndSignal, FieldParams, GoalTest, KickEnds, KickModel, KickReward,
+    KickingParams, PerceptionNoise, PlantConfig, PushHeading, PushReference, RollOut, RollSpeed,
+    SoccerParams, SpeedNoise, TaskConfig,
+};
 
-/// The walk integrator: control period, substeps and the authors' speed noise.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WalkParams {
-    /// Control period Ts in s (one plant step). Notes: 0.2 s in the authors' simulator.
-    pub period: f64,
-    /// Integration substeps per period. The authors used 1 (Euler); 4 gives 0.05 s substeps,
-    /// which also divide the 0.25 s walk step of [`RealismParams::hold_walk_step`].
-    pub substeps: u32,
-    /// Standard deviation of the multiplicative speed noise draw `1 + sigma N(0, 1)`
-    /// (dimensionless). Notes: 0.3. Set 0 for a noise-free walk.
-    pub speed_noise_sigma: f64,
-    /// Clip of the speed factor per axis `[x, y, theta]`: the factor stays in `1 +- bound`.
-    /// Notes: `[0.15, 0.15, 0.03]`, written "1 +- NOISE [0.15, 0.15, 0.03]". We read the
-    /// bound as absolute (not scaled by NOISE = 0.01): only then do the authors' kicking
-    /// sources score (HQ about 20 %, as in the paper); see the README.
-    pub speed_noise_bound: [f64; 3],
+/// The reward of either soccer task: one `reward` Enumeration over both tasks' items.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reward {
+    Kick(KickReward),
+    Dribble(DribbleReward),
 }
 
-impl Default for WalkParams {
-    fn default() -> Self {
-        Self {
-            period: 0.2,
-            substeps: 4,
-            speed_noise_sigma: 0.3,
-            speed_noise_bound: [0.15, 0.15, 0.03],
-        }
+thread_local! {
+    /// The table, built once per thread (its rows hold closures).
+    static TABLE: Table<PlantConfig> = table();
+}
+
+/// Sets in `config` every parameter the master set in `v` (see the module doc).
+pub(crate) fn apply(v: &Values, config: &mut PlantConfig) -> Result<(), String> {
+    TABLE.with(|t| t.apply(v, config))
+}
+
+/// The variable `name` of the table.
+pub(crate) fn variable(name: &str) -> Option<Variable> {
+    TABLE.with(|t| t.row(name).map(|r| r.var.clone()))
+}
+
+/// The plant's variables, as [`fmi2::Model::variables`] gives them.
+pub fn variables() -> Vec<Variable> {
+    TABLE.with(Table::variables)
+}
+
+/// How a parameter reaches its part of the configuration, or why it does not apply.
+type Access<P> = fn(&mut PlantConfig) -> Result<&mut P, String>;
+
+fn soccer(c: &mut PlantConfig) -> Result<&mut SoccerParams, String> {
+    match &mut c.task {
+        TaskConfig::Kicking(k) => Ok(&mut k.soccer),
+        TaskConfig::Dribbling(d) => Ok(&mut d.soccer),
+        TaskConfig::MountainCar3d(_) => Err("applies to the soccer tasks only".into()),
     }
 }
 
-impl WalkParams {
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
-        check_range("walk.period", self.period, 1e-4, 10.0)?;
-        check_range("walk.substeps", f64::from(self.substeps), 1.0, 1000.0)?;
-        check_range("walk.speed_noise_sigma", self.speed_noise_sigma, 0.0, 10.0)?;
-        for b in self.speed_noise_bound {
-            check_range("walk.speed_noise_bound", b, 0.0, 1.0)?;
-        }
-        Ok(())
+fn kicking(c: &mut PlantConfig) -> Result<&mut KickingParams, String> {
+    match &mut c.task {
+        TaskConfig::Kicking(k) => Ok(k),
+        _ => Err("applies to kicking only".into()),
     }
 }
 
-/// Realism switches beyond the authors' 2D simulator; all off by default.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RealismParams {
-    /// Hold the walk velocity for a whole walk step, changing it only at step boundaries.
-    /// Notes: a NAO walk step takes 0.25 s and the speed change is limited per step.
-    pub hold_walk_step: bool,
-    /// Walk step duration in s (used when `hold_walk_step`). Notes: 0.25 s (B-Human).
-    pub walk_step: f64,
-    /// Odometry scale per axis `[x, y, theta]`: the executed velocity is the commanded one times
-    /// this factor (a systematic gait error). 1 = off; a real NAO is typically 0.9..1.1 off.
-    pub odometry_scale: [f64; 3],
-    /// B-Human's perception noise on the ball: Gaussian bearing and distance errors, added on
-    /// top of the authors' multiplicative perception noise.
-    pub bhuman_perception: bool,
-    /// Ball bearing sigma in deg. Notes: about 3.4 deg while walking (B-Human).
-    pub bearing_sigma: f64,
-    /// Ball distance sigma in mm at [`Self::near_distance`]. Notes: about 10 mm at 0.3 m.
-    pub distance_sigma_near: f64,
-    /// Ball distance sigma in mm at [`Self::far_distance`]. Notes: about 50 mm at 1 m.
-    pub distance_sigma_far: f64,
-    /// Distance in mm where `distance_sigma_near` holds. Notes: 300 mm.
-    pub near_distance: f64,
-    /// Distance in mm where `distance_sigma_far` holds. Notes: 1000 mm; the sigma is linear in
-    /// the distance between and beyond the two points, and never below `distance_sigma_near`.
-    pub far_distance: f64,
-    /// One control period of latency: the action of step k is executed at step k + 1.
-    pub latency: bool,
+fn kicking_field(c: &mut PlantConfig) -> Result<&mut FieldParams, String> {
+    kicking(c)?;
+    Ok(&mut c.field)
 }
 
-impl Default for RealismParams {
-    fn default() -> Self {
-        Self {
-            hold_walk_step: false,
-            walk_step: 0.25,
-            odometry_scale: [1.0; 3],
-            bhuman_perception: false,
-            bearing_sigma: 3.4,
-            distance_sigma_near: 10.0,
-            distance_sigma_far: 50.0,
-            near_distance: 300.0,
-            far_distance: 1000.0,
-            latency: false,
-        }
+fn failure_penalty(c: &mut PlantConfig) -> Result<&mut f64, String> {
+    match &mut c.task {
+        TaskConfig::Kicking(k) => Ok(&mut k.failure_penalty),
+        TaskConfig::Dribbling(d) => Ok(&mut d.failure_penalty),
+        TaskConfig::MountainCar3d(_) => Err("applies to the soccer tasks only".into()),
     }
 }
 
-impl RealismParams {
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
-        check_range("realism.walk_step", self.walk_step, 1e-3, 10.0)?;
-        for s in self.odometry_scale {
-            check_range("realism.odometry_scale", s, 0.0, 2.0)?;
-        }
-        check_range("realism.bearing_sigma", self.bearing_sigma, 0.0, 90.0)?;
-        check_range(
-            "realism.distance_sigma_near",
-            self.distance_sigma_near,
-            0.0,
-            1e4,
-        )?;
-        check_range(
-            "realism.distance_sigma_far",
-            self.distance_sigma_far,
-            0.0,
-            1e4,
-        )?;
-        check_range("realism.near_distance", self.near_distance, 0.0, 1e5)?;
-        check_range(
-            "realism.far_distance",
-            self.far_distance,
-            self.near_distance + 1.0,
-            1e5,
-        )?;
-        Ok(())
-    }
-
-    /// Distance sigma in mm at a true distance `d` in mm (linear through the two points).
-    pub fn distance_sigma(&self, d: f64) -> f64 {
-        let slope = (self.distance_sigma_far - self.distance_sigma_near)
-            / (self.far_distance - self.near_distance);
-        (self.distance_sigma_near + slope * (d - self.near_distance)).max(self.distance_sigma_near)
+fn end_signal(c: &mut PlantConfig) -> Result<&mut EndSignal, String> {
+    match &mut c.task {
+        TaskConfig::Kicking(k) => Ok(&mut k.end_signal),
+        TaskConfig::Dribbling(d) => Ok(&mut d.end_signal),
+        TaskConfig::MountainCar3d(_) => Err("applies to the soccer tasks only".into()),
     }
 }
 
-/// The walk limits, the ball and the push of one soccer task (kicking or dribbling).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SoccerParams {
-    /// Lower command limits `[vx mm/s, vy mm/s, vtheta deg/s]`. Kicking: `[0, -70, -30]`
-    /// (Table 2); dribbling `[0, -40, -40]` (notes).
-    pub action_min: [f64; 3],
-    /// Upper command limits. Kicking: `[120, 70, 30]` (Table 2); dribbling `[100, 40, 40]`.
-    pub action_max: [f64; 3],
-    /// Largest command change per control period. Notes: Vmax/3, `[40, 23.3, 10]` (kicking),
-    /// `[33.3, 13.3, 20]` (dribbling).
-    pub rate_limit: [f64; 3],
-    /// Rolling deceleration of the ball in mm/s^2. Notes: 750 (kicking), 150 (dribbling);
-    /// B-Human measures 300-350 on SPL carpet.
-    pub ball_decel: f64,
-    /// Robot-ball distance in mm below which the robot (a point) pushes the ball. Notes: 50
-    /// (kicking), 30 (dribbling).
-    pub push_radius: f64,
-    /// Push speed gain g of `speed = (g |v| + s n1) cos(delta) |v| / 100` (dimensionless,
-    /// speeds in mm/s). Notes: 10, so 120 mm/s gives 1440 mm/s.
-    pub push_speed_gain: f64,
-    /// Push speed noise s in mm/s of the same law. Notes: 78.24.
-    pub push_speed_noise: f64,
-    /// Push heading noise in deg: heading = bearing robot->ball + this * n0. Notes: 20.
-    pub push_heading_noise: f64,
-    /// The authors' NOISE level of the push noises `n = clip(0.8 NOISE N(0, 1), +-noise_clip)`.
-    /// Notes: 0.01 (kicking experiments), 0.1 (dribbling).
-    pub noise: f64,
-    /// Clip of the push noise draws n0, n1. Notes: 2.
-    pub noise_clip: f64,
-    /// Half width of the uniform multiplicative perception noise: each observation is
-    /// multiplied by `1 + U(-1, 1) * this`. Notes: 0.0025.
-    pub perception_noise: f64,
-    /// Episode timeout in s. Notes and paper: 200 s.
-    pub max_time: f64,
-    /// What the push's cos(delta) measures the robot's velocity against. Kicking `eq2`:
-    /// the current robot->ball bearing; the authors' code: the ball's stored direction of
-    /// motion (notes, "Push speed").
-    pub push_reference: PushReference,
-    /// How the speed noise is clipped and what the next rate limit starts from. `eq2`: an
-    /// absolute clip; the authors' code: a clip scaled by NOISE, fed back (notes, "Speed
-    /// noise").
-    pub speed_noise: SpeedNoise,
-    /// Which heading turns the walking velocity into the field frame for the push's
-    /// alignment term. `eq2`: the heading at contact; the authors': before the period.
-    pub push_heading: PushHeading,
-    /// How the perception noise is drawn. `eq2`: a factor per component; the authors': one
-    /// factor for the whole observation, its half-width scaled by NOISE.
-    pub perception: PerceptionNoise,
+fn substeps(c: &mut PlantConfig) -> Result<&mut u32, String> {
+    soccer(c)?;
+    Ok(&mut c.walk.substeps)
 }
 
-/// Which heading the push's alignment term rotates the robot's walking velocity by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PushHeading {
-    /// The heading at the substep of contact (after the period's turn, with one substep).
-    #[default]
-    Contact,
-    /// The heading at the start of the period: the authors' code rotates the period's
-    /// velocity by the heading before the Euler step (reference data: the push speeds of
-    /// `hq-grid-episodes.csv`).
-    PeriodStart,
+/// A Real parameter over the field `field` of the part `access` reaches.
+fn real<P: 'static>(
+    name: &str,
+    vr: u32,
+    unit: &str,
+    d: &str,
+    access: Access<P>,
+    field: fn(&mut P) -> &mut f64,
+) -> Row<PlantConfig> {
+    Row::real(
+        Variable::real(name, vr)
+            .parameter()
+            .unit(unit)
+            .description(d),
+        move |c: &PlantConfig| access(&mut c.clone()).ok().map(|p| *field(p)),
+        move |c, x| access(c).map(|p| *field(p) = x),
+    )
 }
 
-/// How the perception noise factor is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PerceptionNoise {
-    /// Each of rho, gamma, phi, psi times its own `1 + U(-1, 1) perception_noise`.
-    #[default]
-    PerComponent,
-    /// The authors' code: one draw for the whole observation, `1 + U(-1, 1)
-    /// perception_noise NOISE` (+-0.0025 % at NOISE = 0.01; exactly 1 at NOISE = 0).
-    Shared,
+/// An Enumeration parameter over the field `field` of the part `access` reaches.
+fn choice<P: 'static, T: Serialize + Copy + PartialEq + Send + Sync + 'static>(
+    name: &str,
+    vr: u32,
+    type_name: &str,
+    all: &[T],
+    d: &str,
+    access: Access<P>,
+    field: fn(&mut P) -> &mut T,
+) -> Row<PlantConfig> {
+    Row::choice(
+        name,
+        vr,
+        type_name,
+        items(all),
+        move |c: &PlantConfig| access(&mut c.clone()).ok().map(|p| *field(p)),
+        move |c, x| access(c).map(|p| *field(p) = x),
+    )
+    .with(|v| v.description(d))
 }
 
-/// What the push speed law's cos(delta) compares the robot's world velocity with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PushReference {
-    /// The current robot->ball bearing: a sideways strafe into the ball hardly pushes it.
-    #[default]
-    Bearing,
-    /// The ball's stored direction of motion, which before the first push is the
-    /// robot->ball bearing at the start of the episode (the authors' code): a robot that
-    /// strafes into the ball from the side pushes it at almost full speed.
-    BallDirection,
+/// A realism switch: `off` or `on`, set either way over a `config` string.
+fn switch(
+    name: &str,
+    vr: u32,
+    d: &str,
+    field: fn(&mut nao_plant::RealismParams) -> &mut bool,
+) -> Row<PlantConfig> {
+    Row::choice(
+        name,
+        vr,
+        "Switch",
+        vec![("off".into(), false), ("on".into(), true)],
+        move |c: &PlantConfig| Some(*field(&mut c.realism.clone())),
+        move |c, on| {
+            *field(&mut c.realism) = on;
+            Ok(())
+        },
+    )
+    .with(|v| v.description(d))
 }
 
-/// The speed-noise reading.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SpeedNoise {
-    /// The factor `1 + sigma N` is clipped to `1 +- speed_noise_bound` (absolute, +-15 % on
-    /// vx), and the rate limit starts from the last command.
-    #[default]
-    Absolute,
-    /// The authors' code: the clip is `1 +- noise * speed_noise_bound` (+-0.15 % at
-    /// NOISE = 0.01, almost noiseless); the noisy velocity is clipped to the command limits
-    /// and is what the next period's rate limit starts from.
-    Scaled,
-}
-
-impl Default for SoccerParams {
-    fn default() -> Self {
-        Self {
-            action_min: [0.0, -70.0, -30.0],
-            action_max: [120.0, 70.0, 30.0],
-            rate_limit: [40.0, 70.0 / 3.0, 10.0],
-            ball_decel: 750.0,
-            push_radius: 50.0,
-            push_speed_gain: 10.0,
-            push_speed_noise: 78.24,
-            push_heading_noise: 20.0,
-            noise: 0.01,
-            noise_clip: 2.0,
-            perception_noise: 0.0025,
-            max_time: 200.0,
-            push_reference: PushReference::Bearing,
-            speed_noise: SpeedNoise::Absolute,
-            push_heading: PushHeading::Contact,
-            perception: PerceptionNoise::PerComponent,
-        }
+fn table() -> Table<PlantConfig> {
+    let mut rows = vec![
+        Row::real_input(
+            "vx",
+            VX,
+            "mm/s",
+            "forward speed command (mountain car: fx in [-1, 1])",
+        ),
+        Row::real_input(
+            "vy",
+            VY,
+            "mm/s",
+            "sideways speed command (mountain car: fy in [-1, 1])",
+        ),
+        Row::real_input("vtheta", VTHETA, "deg/s", "turn rate command"),
+    ];
+    let obs = [
+        ("rho", "mm", "robot-ball distance (mountain car: x)"),
+        (
+            "gamma",
+            "deg",
+            "ball bearing in the robot frame (mountain car: xdot)",
+        ),
+        (
+            "phi",
+            "deg",
+            "robot-ball-target angle, 0 when aligned (mountain car: y)",
+        ),
+        ("psi", "mm", "ball-target distance (mountain car: ydot)"),
+    ];
+    for (h, (name, unit, d)) in OBS.iter().zip(obs) {
+        rows.push(Row::real_output(name, *h, unit, d));
     }
+    for (h, name) in REWARDS.iter().zip(["reward_x", "reward_y", "reward_theta"]) {
+        rows.push(Row::real_output(
+            name,
+            *h,
+            "1",
+            "reward of this step (Eq. 2 kicking, Eq. 6 dribbling)",
+        ));
+    }
+    let plain = Row::plain;
+    rows.extend([
+        Row::real_output("episode_time", EPISODE_TIME, "s", "time within the episode"),
+        Row::real_output(
+            "episode_return",
+            EPISODE_RETURN,
+            "1",
+            "mean return of the last finished episode",
+        ),
+        Row::real_output(
+            "speed_pct",
+            SPEED_PCT,
+            "1",
+            "%S_Fmax of the last finished dribbling episode",
+        ),
+        Row::real_output(
+            "fault_pct",
+            FAULT_PCT,
+            "1",
+            "%T_FS of the last finished dribbling episode",
+        ),
+        Row::real_output(
+            "fitness",
+            FITNESS,
+            "1",
+            "fitness F of the last finished dribbling episode",
+        ),
+        Row::real_output(
+            "robot_x",
+            ROBOT[0],
+            "mm",
+            "robot x in the field frame (mountain car: x)",
+        ),
+        Row::real_output(
+            "robot_y",
+            ROBOT[1],
+            "mm",
+            "robot y in the field frame (mountain car: y)",
+        ),
+        Row::real_output("robot_theta", ROBOT[2], "deg", "robot heading"),
+        Row::real_output("ball_x", BALL[0], "mm", "ball x in the field frame"),
+        Row::real_output("ball_y", BALL[1], "mm", "ball y in the field frame"),
+        plain(
+            Variable::boolean("done", DONE.0)
+                .output()
+                .description("the episode ended at this step; the next step starts a new one"),
+        ),
+        plain(
+            Variable::boolean("truncated", TRUNCATED.0)
+                .output()
+                .description(
+                    "with done: the end is a truncation (time limit, or every end of the authors' \
+             reading), so learners bootstrap; else a true terminal state",
+                ),
+        ),
+        plain(
+            Variable::boolean("rolling", ROLLING.0)
+                .output()
+                .description(
+                    "the step was a period of the kicked ball's roll that did not end the episode \
+             (roll_out = per-period): the walk ignored the command; learners choose and \
+             update nothing",
+                ),
+        ),
+        plain(
+            Variable::boolean("goal", GOAL.0)
+                .output()
+                .description("the last finished kicking episode scored"),
+        ),
+        plain(
+            Variable::integer("episode", EPISODE.0)
+                .output()
+                .description(
+                    "index of the current episode (0 first; moves up the step after done)",
+                ),
+        ),
+        plain(
+            Variable::integer("episode_steps", EPISODE_STEPS.0)
+                .output()
+                .description("steps of the last finished episode"),
+        ),
+        plain(
+            Variable::integer("end_cause", END_CAUSE.0)
+                .output()
+                .description(
+                "why the last episode ended: 0 running, 1 goal, 2 wide, 3 stopped, 4 robot out, \
+             5 ball out, 6 gamma limit, 7 phi limit, 8 timeout, 9 target reached, 10 both at \
+             goal, 11 step limit",
+            ),
+        ),
+        Row::choice(
+            "task",
+            TASK.0,
+            "Task",
+            items(&Task::ALL),
+            |c: &PlantConfig| Some(c.task.task()),
+            |c, t| match c.task.task() == t {
+                true => Ok(()),
+                false => Err("the task chooses the preset, it cannot change it".into()),
+            },
+        )
+        .with(|v| v.description("the preset's task: kicking, dribbling or mountain-car-3d")),
+        plain(
+            Variable::integer("seed", SEED.0)
+                .parameter()
+                .start(1)
+                .description("seed of the plant's random generator"),
+        ),
+        real(
+            "noise",
+            20,
+            "1",
+            "the authors' NOISE level (kicking 0.01, dribbling 0.1)",
+            soccer,
+            |s| &mut s.noise,
+        )
+        .with(|v| v.min(0.0)),
+        real(
+            "ball_decel",
+            21,
+            "mm/s2",
+            "ball rolling deceleration (750 kicking, 150 dribbling)",
+            soccer,
+            |s| &mut s.ball_decel,
+        )
+        .with(|v| v.min(0.0)),
+        real(
+            "push_radius",
+            22,
+            "mm",
+            "push distance (50 kicking, 30 dribbling)",
+            soccer,
+            |s| &mut s.push_radius,
+        )
+        .with(|v| v.min(0.0)),
+        real(
+            "k",
+            23,
+            "1",
+            "K of Eq. 2: reward of a perfect kick",
+            kicking,
+            |k| &mut k.k,
+        )
+        .with(|v| v.min(0.0)),
+        real("psi0", 24, "mm", "psi0 of Eq. 2", kicking, |k| &mut k.psi0).with(|v| v.min(1e-9)),
+        real("alpha0", 25, "deg", "alpha0 of Eq. 2", kicking, |k| {
+            &mut k.alpha0
+        })
+        .with(|v| v.min(1e-9)),
+        switch(
+            "hold_walk_step",
+            32,
+            "hold the velocity per 0.25 s walk step",
+            |r| &mut r.hold_walk_step,
+        ),
+        switch(
+            "bhuman_perception",
+            33,
+            "B-Human's bearing and distance noise",
+            |r| &mut r.bhuman_perception,
+        ),
+        switch(
+            "latency",
+            34,
+            "one control period of command latency",
+            |r| &mut r.latency,
+        ),
+        real(
+            "goal_half_width",
+            26,
+            "mm",
+            "kicking: a goal is the ball crossing the line at |y| below this (eq2 750, \
+             authors-2d 1500)",
+            kicking_field,
+            |f| &mut f.goal_half_width,
+        )
+        .with(|v| v.min(0.0)),
+        real(
+            "start_phi_min",
+            27,
+            "deg",
+            "kicking: the start's |phi| lower bound (eq2 0, authors-2d 20)",
+            kicking,
+            |k| &mut k.start_phi_min,
+        )
+        .with(|v| v.min(0.0)),
+        real(
+            "failure_penalty",
+            28,
+            "1",
+            "subtracted from the reward when a true terminal state loses the ball (eq2 100, \
+             eq6 99, authors-2d 0)",
+            failure_penalty,
+            |p| p,
+        )
+        .with(|v| v.min(0.0)),
+        plain({
+            let names = model_items();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            Variable::enumeration("model", MODEL.0, "Model", &names)
+                .parameter()
+                .description(
+                    "the preset's reading of the task: kicking eq2 or authors-2d, dribbling \
+                     eq6 or authors-2d; unset: eq2, eq6",
+                )
+        }),
+        choice(
+            "push_reference",
+            22,
+            "PushReference",
+            &PushReference::ALL,
+            "bearing or ball-direction (the authors')",
+            soccer,
+            |s| &mut s.push_reference,
+        ),
+        choice(
+            "speed_noise",
+            23,
+            "SpeedNoise",
+            &SpeedNoise::ALL,
+            "absolute or scaled (the authors' NOISE-scaled clip, fed back)",
+            soccer,
+            |s| &mut s.speed_noise,
+        ),
+        choice(
+            "ends",
+            24,
+            "KickEnds",
+            &KickEnds::ALL,
+            "kicking: eq2 or authors (no angle ends, robot out on one side)",
+            kicking,
+            |k| &mut k.ends,
+        ),
+        choice(
+            "end_signal",
+            25,
+            "EndSignal",
+            &EndSignal::ALL,
+            "semantic (only the timeout bootstraps) or bootstrap (every end, the authors')",
+            end_signal,
+            |e| e,
+        ),
+        choice(
+            "roll_out",
+            26,
+            "RollOut",
+            &RollOut::ALL,
+            "kicking: instant, real-time (in the push's step) or per-period (a step a period, \
+             the authors')",
+            kicking,
+            |k| &mut k.roll_out,
+        ),
+        choice(
+            "roll_speed",
+            30,
+            "RollSpeed",
+            &RollSpeed::ALL,
+            "kicking: the rolling ball loses decel Ts a period (linear) or v^2 falls by \
+             2 decel Ts v (energy, the authors')",
+            kicking,
+            |k| &mut k.roll_speed,
+        ),
+        choice(
+            "goal_test",
+            31,
+            "GoalTest",
+            &GoalTest::ALL,
+            "kicking: the goal test at the interpolated crossing, or at the first period past \
+             the line (the authors')",
+            kicking,
+            |k| &mut k.goal_test,
+        ),
+        choice(
+            "push_heading",
+            28,
+            "PushHeading",
+            &PushHeading::ALL,
+            "the heading that turns the walk into the field frame for the push: at contact, \
+             or the period's start (the authors')",
+            soccer,
+            |s| &mut s.push_heading,
+        ),
+        choice(
+            "perception",
+            29,
+            "PerceptionNoise",
+            &PerceptionNoise::ALL,
+            "perception noise: a factor per component, or one NOISE-scaled factor (the \
+             authors')",
+            soccer,
+            |s| &mut s.perception,
+        ),
+        Row::integer(
+            Variable::integer("substeps", 4)
+                .parameter()
+                .min(1.0)
+                .max(1000.0)
+                .description(
+                    "walk substeps per control period (contact tests per period; soccer \
+                     tasks; kicking eq2 4, authors-2d 1)",
+                ),
+            |c: &PlantConfig| {
+                let n = *substeps(&mut c.clone()).ok()?;
+                i32::try_from(n).ok()
+            },
+            |c, n| substeps(c).map(|s| *s = n as u32),
+        ),
+        reward(),
+        plain(
+            Variable::string("config", CONFIG.0)
+                .parameter()
+                .description(
+                "a whole nao_plant PlantConfig as TOML: replaces the preset of task and model; \
+             the parameters set beside it apply over it",
+            ),
+        ),
+    ]);
+    Table::new(rows, &PlantConfig::kicking(KickModel::default()))
 }
 
-impl SoccerParams {
-    /// The ball-dribbling defaults of the notes (walk limits, Fr 150, radius 30, NOISE 0.1).
-    pub fn dribbling() -> Self {
-        Self {
-            action_min: [0.0, -40.0, -40.0],
-            action_max: [100.0, 40.0, 40.0],
-            rate_limit: [100.0 / 3.0, 40.0 / 3.0, 20.0],
-            ball_decel: 150.0,
-            push_radius: 30.0,
-            noise: 0.1,
-            ..Self::default()
-        }
-    }
-
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
-        for i in 0..3 {
-            check_range("soccer.action_min", self.action_min[i], -1e4, 1e4)?;
-            check_range(
-                "soccer.action_max",
-                self.action_max[i],
-                self.action_min[i],
-                1e4,
-            )?;
-            check_range("soccer.rate_limit", self.rate_limit[i], 0.0, 1e5)?;
-        }
-        check_range("soccer.ball_decel", self.ball_decel, 1e-3, 1e6)?;
-        check_range("soccer.push_radius", self.push_radius, 0.0, 1e4)?;
-        check_range("soccer.push_speed_gain", self.push_speed_gain, 0.0, 1e4)?;
-        check_range("soccer.push_speed_noise", self.push_speed_noise, 0.0, 1e5)?;
-        check_range(
-            "soccer.push_heading_noise",
-            self.push_heading_noise,
-            0.0,
-            180.0,
-        )?;
-        check_range("soccer.noise", self.noise, 0.0, 10.0)?;
-        check_range("soccer.noise_clip", self.noise_clip, 0.0, 100.0)?;
-        check_range("soccer.perception_noise", self.perception_noise, 0.0, 1.0)?;
-        check_range("soccer.max_time", self.max_time, 0.0, 1e7)?;
-        Ok(())
-    }
+/// `reward`: kicking eq2 or authors, dribbling eq6 or graded.
+fn reward() -> Row<PlantConfig> {
+    let mut all: Vec<(String, Reward)> = KickReward::ALL
+        .iter()
+        .map(|r| (name(r), Reward::Kick(*r)))
+        .collect();
+    all.extend(
+        DribbleReward::ALL
+            .iter()
+            .map(|r| (name(r), Reward::Dribble(*r))),
+    );
+    Row::choice(
+        "reward",
+        27,
+        "Reward",
+        all,
+        |c: &PlantConfig| match &c.task {
+            TaskConfig::Kicking(k) => Some(Reward::Kick(k.reward)),
+            TaskConfig::Dribbling(d) => Some(Reward::Dribble(d.reward)),
+            TaskConfig::MountainCar3d(_) => None,
+        },
+        |c, r| match (&mut c.task, r) {
+            (TaskConfig::Kicking(k), Reward::Kick(r)) => {
+                k.reward = r;
+                Ok(())
+            }
+            (TaskConfig::Dribbling(d), Reward::Dribble(r)) => {
+                d.reward = r;
+                Ok(())
+            }
+            (TaskConfig::Kicking(_), _) => Err("kicking's are eq2 and authors".into()),
+            (TaskConfig::Dribbling(_), _) => Err("dribbling's are eq6 and graded".into()),
+            (TaskConfig::MountainCar3d(_), _) => Err("applies to the soccer tasks only".into()),
+        },
+    )
+    .with(|v| v.description("kicking eq2 or authors; dribbling eq6 or graded"))
 }

@@ -16,7 +16,6 @@ One loop, polling every `--poll` s (10 ms), owns every NAOqi call:
 
 import json
 import math
-import os
 import queue
 import random
 import signal
@@ -25,7 +24,7 @@ import time
 from pathlib import Path
 
 from . import geometry, naoqi, speeds
-from .cli import parser
+from .cli import exit_without_finalising, parser
 from .gate import CommandGate
 from .link import Link, open_session, robot_state_t, walk_command_t
 
@@ -413,9 +412,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    rc = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    # libqi's threads may still hold Python objects when the interpreter finalises, which
-    # can abort the process after all the work is done: leave without finalising.
-    os._exit(rc)
+    exit_without_finalising(main())

@@ -3,6 +3,8 @@ argparse error (exit 2, the value named) and never a traceback from inside the l
 
 import argparse
 import math
+import os
+import sys
 
 from . import speeds
 
@@ -70,3 +72,11 @@ def parser():
     a("--duration", type=positive, default=None, help="stop after this many seconds")
     a("--stats", default=None, help="write the counters as JSON here on exit")
     return p
+
+
+def exit_without_finalising(rc):
+    """Flushes and leaves with `rc`: libqi's threads may still hold Python objects when the
+    interpreter finalises, which can abort the process after all the work is done."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(rc)

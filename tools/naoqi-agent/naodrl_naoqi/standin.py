@@ -22,7 +22,6 @@ table) is executed by the plant. What the agent sees is only what a NAO would sh
 import argparse
 import json
 import math
-import os
 import signal
 import sys
 import threading
@@ -31,6 +30,7 @@ import time
 import qi
 
 from . import geometry, speeds
+from .cli import exit_without_finalising
 from .plant import Plant
 
 CAMERA_HEIGHT_M = 0.459  # NAO's top camera when standing in StandInit
@@ -361,9 +361,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    rc = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    # libqi's threads may still hold Python objects when the interpreter finalises, which
-    # can abort the process after all the work is done: leave without finalising.
-    os._exit(rc)
+    exit_without_finalising(main())

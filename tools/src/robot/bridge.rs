@@ -10,26 +10,16 @@ use link::telemetry::TelemetryPublisher;
 
 use super::judge::KickJudge;
 use super::policy::{limits_of, load_controller, scheme_name, Online, SharedPolicy};
-use super::{open_session, write_json, Stopper};
+use super::{open_session, positive_seconds, write_json, Stopper};
 use crate::cli::RobotArgs;
 
 /// Runs the bridge until `--duration` or SIGINT/SIGTERM, then commands zero once more,
 /// writes `--stats` and `--save-policy`, and returns.
 pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        anyhow::bail!(
-            "--timeout must be a positive number of seconds, got {}",
-            args.timeout
-        );
-    }
+    positive_seconds("--timeout", args.timeout)?;
     let stopper = Stopper::install(args.duration)?;
     let controller = load_controller(args.policy.as_deref(), args.learn, args.seed)?;
-    if args.max_state_age.is_nan() || args.max_state_age <= 0.0 {
-        anyhow::bail!(
-            "--max-state-age must be positive, got {}",
-            args.max_state_age
-        );
-    }
+    positive_seconds("--max-state-age", args.max_state_age)?;
     let ball_lost = match args.search_turn {
         None => BallLost::Stop,
         Some(vtheta) if vtheta.is_finite() => BallLost::Turn { vtheta },

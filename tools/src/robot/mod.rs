@@ -10,7 +10,7 @@
 //! - [`msg`]: serde_json and the LCM codecs.
 //!
 //! Every zenoh command opens the loopback default of `link::session` on
-//! `tcp/127.0.0.1:7447`; `--endpoint` or the environment variable [`ENDPOINT_ENV`] move it
+//! `tcp/127.0.0.1:7447`; `--endpoint` or the environment variable `NAODRL_ZENOH_ENDPOINT` move it
 //! (tests use private ports), and `--zenoh-config FILE` replaces it.
 
 mod bridge;
@@ -30,25 +30,18 @@ pub use self::msg::msg;
 pub use self::sim::robot_sim;
 pub use self::stop::{StopCause, Stopper};
 
-/// The environment variable that moves the loopback meeting endpoint (e.g.
-/// `tcp/127.0.0.1:17447`), for the commands without an `--endpoint` flag.
-pub const ENDPOINT_ENV: &str = "NAODRL_ZENOH_ENDPOINT";
-
-/// The session configuration of a command: `endpoint`, else [`ENDPOINT_ENV`], else the
-/// link default; a configuration file replaces the loopback default entirely.
-pub fn session_config(endpoint: Option<&str>, config_file: Option<&Path>) -> SessionConfig {
-    let env = std::env::var(ENDPOINT_ENV).ok().filter(|e| !e.is_empty());
-    let mut cfg = SessionConfig::default();
-    if let Some(ep) = endpoint.map(str::to_owned).or(env) {
-        cfg.endpoint = ep;
-    }
-    cfg.config_file = config_file.map(Path::to_path_buf);
-    cfg
+fn open_session(endpoint: Option<&str>, config_file: Option<&Path>) -> anyhow::Result<LinkSession> {
+    let cfg = SessionConfig::of_process(endpoint, config_file.map(Path::to_path_buf));
+    LinkSession::open(&cfg).with_context(|| format!("opening a zenoh session ({})", cfg.endpoint))
 }
 
-fn open_session(endpoint: Option<&str>, config_file: Option<&Path>) -> anyhow::Result<LinkSession> {
-    let cfg = session_config(endpoint, config_file);
-    LinkSession::open(&cfg).with_context(|| format!("opening a zenoh session ({})", cfg.endpoint))
+/// Checks a duration flag: a finite number of seconds above zero.
+fn positive_seconds(flag: &str, seconds: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        seconds.is_finite() && seconds > 0.0,
+        "{flag} must be a positive number of seconds, got {seconds}"
+    );
+    Ok(())
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {

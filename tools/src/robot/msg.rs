@@ -27,28 +27,41 @@ fn decode<M: LcmMessage + Serialize>(bytes: &[u8]) -> anyhow::Result<String> {
     Ok(serde_json::to_string(&m)?)
 }
 
+/// The JSON codec of one message type.
+struct Codec {
+    encode: fn(&str) -> anyhow::Result<Vec<u8>>,
+    decode: fn(&[u8]) -> anyhow::Result<String>,
+}
+
+impl Codec {
+    fn of<M: LcmMessage + Serialize + DeserializeOwned>() -> Codec {
+        Codec {
+            encode: encode::<M>,
+            decode: decode::<M>,
+        }
+    }
+
+    /// The codec of a `kind` name.
+    fn named(kind: &str) -> anyhow::Result<Codec> {
+        Ok(match kind {
+            "robot_state" => Codec::of::<RobotState>(),
+            "walk_command" => Codec::of::<WalkCommand>(),
+            "step_telemetry" => Codec::of::<StepTelemetry>(),
+            "episode_summary" => Codec::of::<EpisodeSummary>(),
+            "controller_episode" => Codec::of::<ControllerEpisode>(),
+            other => anyhow::bail!("unknown message type {other:?}; one of {KINDS:?}"),
+        })
+    }
+}
+
 /// JSON text of a `kind` message to its LCM bytes.
 pub fn encode_json(kind: &str, json: &str) -> anyhow::Result<Vec<u8>> {
-    match kind {
-        "robot_state" => encode::<RobotState>(json),
-        "walk_command" => encode::<WalkCommand>(json),
-        "step_telemetry" => encode::<StepTelemetry>(json),
-        "episode_summary" => encode::<EpisodeSummary>(json),
-        "controller_episode" => encode::<ControllerEpisode>(json),
-        other => anyhow::bail!("unknown message type {other:?}; one of {KINDS:?}"),
-    }
+    (Codec::named(kind)?.encode)(json)
 }
 
 /// LCM bytes of a `kind` message to JSON text.
 pub fn decode_bytes(kind: &str, bytes: &[u8]) -> anyhow::Result<String> {
-    match kind {
-        "robot_state" => decode::<RobotState>(bytes),
-        "walk_command" => decode::<WalkCommand>(bytes),
-        "step_telemetry" => decode::<StepTelemetry>(bytes),
-        "episode_summary" => decode::<EpisodeSummary>(bytes),
-        "controller_episode" => decode::<ControllerEpisode>(bytes),
-        other => anyhow::bail!("unknown message type {other:?}; one of {KINDS:?}"),
-    }
+    (Codec::named(kind)?.decode)(bytes)
 }
 
 /// `encode`: JSON on stdin, LCM bytes on stdout; `decode`: the reverse.

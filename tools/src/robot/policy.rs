@@ -251,6 +251,15 @@ pub fn limits_of(cfg: &ControllerConfig) -> WalkLimits {
 mod tests {
     use super::*;
 
+    /// A learning controller two steps into episode 0.
+    fn two_steps_learning() -> Online {
+        let c = load_controller(None, true, 3).unwrap();
+        let mut online = Online::new(c, None);
+        online.command(&state(0, false, 0.0));
+        online.command(&state(0, false, -1.0));
+        online
+    }
+
     fn state(episode: i64, done: bool, reward: f64) -> RobotState {
         RobotState {
             robot_id: "nao".into(),
@@ -277,10 +286,7 @@ mod tests {
 
     #[test]
     fn a_lost_terminal_is_counted_and_closes_the_episode() {
-        let c = load_controller(None, true, 3).unwrap();
-        let mut online = Online::new(c, None);
-        online.command(&state(0, false, 0.0));
-        online.command(&state(0, false, -1.0));
+        let mut online = two_steps_learning();
         assert_eq!(online.controller().episode(), 0);
         // Episode 1 begins without a done state: one terminal step is inserted.
         online.command(&state(1, false, 0.0));
@@ -296,10 +302,7 @@ mod tests {
 
     #[test]
     fn an_interruption_makes_no_update_across_it() {
-        let c = load_controller(None, true, 3).unwrap();
-        let mut online = Online::new(c, None);
-        online.command(&state(0, false, 0.0));
-        online.command(&state(0, false, -1.0));
+        let mut online = two_steps_learning();
         let updates = online.controller().updates();
         assert_eq!(updates, 1);
         // The ball went out of sight: the next step starts a new pending pair, no update.

@@ -256,12 +256,7 @@ fn us(s: f64) -> i64 {
 /// Runs the emulated robot until `--episodes`, `--duration` or SIGINT/SIGTERM; writes
 /// `--stats` at exit.
 pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        anyhow::bail!(
-            "--timeout must be a positive number of seconds, got {}",
-            args.timeout
-        );
-    }
+    super::positive_seconds("--timeout", args.timeout)?;
     let stopper = Stopper::install(args.duration)?;
     let plant = plant_for(&args.task, args.seed)?;
     let period_us = us(plant.control_period());

@@ -8,12 +8,13 @@ use fmi2::{Model, Start, VarType};
 use super::srun::{Batch, Launcher};
 use super::{climb, Climb, Dimension, Score, StepKind, TuneArgs};
 use crate::cli::Via;
-use crate::report::Summary;
-use crate::runner::{self, Plan};
-use crate::scenario::{find_parameter, Scenario};
+use experiment::report::Summary;
+use experiment::runner::{self, Plan};
+use experiment::scenario::{find_parameter, Params, Scenario, Value};
 
-/// The dimension of a controller parameter: its current value in the scheme (else the FMU's
-/// start value), its bounds from the variable table, and how it steps.
+/// The dimension of a controller parameter: its current value in the scheme (else the
+/// scheme's preset, what the FMU runs with when it is not set), its bounds from the variable
+/// table, and how it steps.
 fn dimension(scenario: &Scenario, scheme: usize, name: &str) -> anyhow::Result<Dimension> {
     let vars = ControllerModel::variables();
     let var = find_parameter(&vars, "DrlController", name).map_err(anyhow::Error::msg)?;
@@ -30,11 +31,13 @@ fn dimension(scenario: &Scenario, scheme: usize, name: &str) -> anyhow::Result<D
         .params
         .get(name)
         .map(|v| v.get_ref());
-    let start = match (given, &var.start) {
-        (Some(crate::scenario::Value::Real(r)), _) => *r,
-        (Some(crate::scenario::Value::Int(i)), _) => *i as f64,
-        (None, Some(Start::Real(r))) => *r,
-        (None, Some(Start::Integer(i))) => f64::from(*i),
+    let spec = &scenario.schemes[scheme];
+    let preset = spec.preset(scenario.task).map_err(anyhow::Error::msg)?;
+    let start = match (given, drl_controller::value_of(name, &preset)) {
+        (Some(Value::Real(r)), _) => *r,
+        (Some(Value::Int(i)), _) => *i as f64,
+        (None, Some(Start::Real(r))) => r,
+        (None, Some(Start::Integer(i))) => f64::from(i),
         _ => bail!("parameter \"{name}\" has no numeric value to start from"),
     };
     let (min, max) = (var.min.unwrap_or(f64::MIN), var.max.unwrap_or(f64::MAX));
@@ -57,33 +60,30 @@ fn dimension(scenario: &Scenario, scheme: usize, name: &str) -> anyhow::Result<D
     })
 }
 
-/// The scenario as a TOML table with scheme `scheme`'s parameters set to `values`.
+/// The scenario with scheme `scheme`'s parameters set to `values`, checked as a file's keys
+/// are (a climbed value outside the variable's bounds is an error, not a silent clamp).
 fn with_values(
-    base: &toml::Table,
+    base: &Scenario,
     scheme: usize,
     dims: &[Dimension],
     values: &[f64],
-) -> anyhow::Result<toml::Table> {
-    let mut table = base.clone();
-    let params = table
-        .get_mut("scheme")
-        .and_then(|s| s.as_array_mut())
-        .and_then(|a| a.get_mut(scheme))
-        .and_then(|s| s.as_table_mut())
-        .context("the scenario's [[scheme]] array")?
-        .entry("params")
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-        .as_table_mut()
-        .context("a scheme's params is a table")?;
-    for (d, &v) in dims.iter().zip(values) {
-        let value = if d.integer {
-            toml::Value::Integer(v as i64)
-        } else {
-            toml::Value::Float(v)
-        };
-        params.insert(d.name.clone(), value);
-    }
-    Ok(table)
+) -> anyhow::Result<Scenario> {
+    let params: Params = dims
+        .iter()
+        .zip(values)
+        .map(|(d, &v)| {
+            let value = if d.integer {
+                Value::Int(v as i64)
+            } else {
+                Value::Real(v)
+            };
+            (d.name.clone(), toml::Spanned::new(0..0, value))
+        })
+        .collect();
+    let mut s = base.clone();
+    s.set_scheme_params(scheme, &params, None)
+        .context("a tuned value")?;
+    Ok(s)
 }
 
 /// One line of the log: the point and its score.
@@ -112,7 +112,6 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reading {}", args.scenario.display()))?;
     let scenario =
         Scenario::parse(&text).with_context(|| format!("scenario {}", args.scenario.display()))?;
-    let base: toml::Table = toml::from_str(&text)?;
     scenario.select(std::slice::from_ref(&args.scheme))?;
     let scheme = scenario
         .schemes
@@ -137,7 +136,7 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
             .iter()
             .map(|values| {
                 Ok(toml::to_string(&with_values(
-                    &base, scheme, &dims, values,
+                    &scenario, scheme, &dims, values,
                 )?)?)
             })
             .collect::<anyhow::Result<Vec<String>>>()?;
@@ -197,7 +196,7 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
     };
     let result = climb(&dims, args.passes, scenario.metric.better, &mut objective)?;
     println!("best: {}", describe(&dims, &result.best, &result.score));
-    write_tuned(args, &text, &base, scheme, &dims, &result)?;
+    write_tuned(args, &text, &scenario, scheme, &dims, &result)?;
     println!("{}", args.out.display());
     Ok(())
 }
@@ -208,7 +207,7 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
 fn write_tuned(
     args: &TuneArgs,
     input: &str,
-    base: &toml::Table,
+    base: &Scenario,
     scheme: usize,
     dims: &[Dimension],
     result: &Climb,
@@ -279,16 +278,29 @@ mod tests {
             (alpha.kind, alpha.max, alpha.step),
             (StepKind::Absolute, 1.0, 0.1)
         );
-        // epsilon0 is not in NeASh's params: the FMU's start value.
+        // epsilon0 and tau0 are not in NeASh's params: the preset's.
         assert_eq!(dimension(&s, neash, "epsilon0").unwrap().start, 1.0);
+        assert_eq!(dimension(&s, neash, "tau0").unwrap().start, 70.0);
         assert!(dimension(&s, neash, "decay").is_err());
         assert!(dimension(&s, neash, "scheme").is_err());
     }
 
+    /// A scheme that names no dec climbs from its Table 1 preset, not one start for all.
+    #[test]
+    fn an_unnamed_parameter_starts_at_the_scheme_s_preset() {
+        let (_, mut s) = kicking();
+        for (name, dec, rho) in [("NeASh-SrcLQ", 12.0, 16.0), ("CoSh-SrcHQ", 19.0, 25.0)] {
+            let k = s.schemes.iter().position(|x| x.name == name).unwrap();
+            s.schemes[k].params.remove("dec");
+            s.schemes[k].params.remove("neash_rho");
+            assert_eq!(dimension(&s, k, "dec").unwrap().start, dec, "{name}");
+            assert_eq!(dimension(&s, k, "neash_rho").unwrap().start, rho, "{name}");
+        }
+    }
+
     #[test]
     fn the_tuned_scenario_changes_only_the_tuned_scheme() {
-        let (text, s) = kicking();
-        let base: toml::Table = toml::from_str(&text).unwrap();
+        let (_, s) = kicking();
         let neash = s
             .schemes
             .iter()
@@ -298,15 +310,14 @@ mod tests {
             dimension(&s, neash, "dec").unwrap(),
             dimension(&s, neash, "neash_rho").unwrap(),
         ];
-        let t = with_values(&base, neash, &dims, &[33.5, 20.0]).unwrap();
+        let t = with_values(&s, neash, &dims, &[33.5, 20.0]).unwrap();
         let back = Scenario::parse(&toml::to_string(&t).unwrap()).unwrap();
         let p = &back.schemes[neash].params;
-        assert_eq!(p["dec"].get_ref(), &crate::scenario::Value::Real(33.5));
-        assert_eq!(
-            p["neash_rho"].get_ref(),
-            &crate::scenario::Value::Real(20.0)
-        );
-        assert_eq!(p["alpha"].get_ref(), &crate::scenario::Value::Real(0.2));
+        assert_eq!(p["dec"].get_ref(), &Value::Real(33.5));
+        assert_eq!(p["neash_rho"].get_ref(), &Value::Real(20.0));
+        assert_eq!(p["alpha"].get_ref(), &Value::Real(0.2));
+        // A climbed value outside the variable's bounds is refused.
+        assert!(with_values(&s, neash, &dims[..1], &[-1.0]).is_err());
         assert_eq!(back.schemes.len(), s.schemes.len());
         for (a, b) in back
             .schemes

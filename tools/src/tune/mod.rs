@@ -8,7 +8,7 @@
 //! that direction while it keeps improving; when neither neighbour helps, the step of that
 //! dimension halves. A pass visits every dimension once; steps carry over between passes.
 //!
-//! An evaluation is [`crate::runner::run`] of the one scheme over `runs` runs, natively and
+//! An evaluation is [`experiment::runner::run`] of the one scheme over `runs` runs, natively and
 //! quietly, into a temporary directory. Every evaluation uses the same base seed, so the
 //! plant draws the same episodes for every candidate (common random numbers): differences come
 //! from the parameters, not from luck of the draw. Candidates are compared by the scenario's
@@ -20,7 +20,7 @@
 mod command;
 mod srun;
 
-use crate::report::Better;
+use experiment::report::Better;
 
 pub use crate::cli::TuneArgs;
 pub use command::tune;

@@ -1,7 +1,7 @@
 //! A climb step's candidates on a Slurm allocation: inside `salloc` or `sbatch`, each
 //! candidate of a batch becomes one `srun` job step whose tasks run the candidate's shards
 //! (`naodrl run CANDIDATE --shard $SLURM_PROCID/S`), all steps at once; then each candidate's
-//! shards are merged ([`crate::sweep::merge()`]) and its summary scored as a local evaluation
+//! shards are merged ([`experiment::sweep::merge()`]) and its summary scored as a local evaluation
 //! is. The records are the same as a local run's, so the scores, the climb and the tuned file
 //! are too.
 //!
@@ -17,8 +17,8 @@ use std::process::Command;
 use anyhow::{bail, Context};
 
 use crate::cli::LauncherChoice;
-use crate::report::Summary;
-use crate::sweep;
+use experiment::report::Summary;
+use experiment::sweep;
 
 /// The task script of a step: its arguments are the binary, the candidate, the scheme, runs,
 /// episodes, seed, cores per task, shards and the shard root.

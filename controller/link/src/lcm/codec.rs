@@ -1,6 +1,135 @@
 use super::{LcmError, MAX_LEN};
 
-/// Appends LCM-encoded values to a byte vector (big-endian).
+/// A value with an LCM encoding: a primitive, a fixed-size array, or a generated struct
+/// (its members without a fingerprint, as LCM nests types).
+pub trait LcmValue: Sized {
+    /// Writes the value; `what` names the member in errors.
+    fn put(&self, what: &'static str, w: &mut LcmWriter) -> Result<(), LcmError>;
+    /// Reads a value.
+    fn get(r: &mut LcmReader<'_>) -> Result<Self, LcmError>;
+}
+
+/// The integer types a length member may have.
+pub trait LcmLength: LcmValue + Copy + Into<i64> + TryFrom<usize> {
+    /// The longest array it can size here: its own maximum or [`MAX_LEN`].
+    const MAX: usize;
+}
+
+macro_rules! numbers {
+    ($($t:ty),*) => {$(
+        impl LcmValue for $t {
+            fn put(&self, _what: &'static str, w: &mut LcmWriter) -> Result<(), LcmError> {
+                w.buf.extend_from_slice(&self.to_be_bytes());
+                Ok(())
+            }
+
+            fn get(r: &mut LcmReader<'_>) -> Result<Self, LcmError> {
+                r.take().map(<$t>::from_be_bytes)
+            }
+        }
+    )*};
+}
+
+// Big-endian two's complement and IEEE 754, `byte` as `u8`.
+numbers!(i8, i16, i32, i64, u8, f32, f64);
+
+macro_rules! lengths {
+    ($($t:ty),*) => {$(
+        impl LcmLength for $t {
+            const MAX: usize = if (<$t>::MAX as u64) < MAX_LEN as u64 {
+                <$t>::MAX as usize
+            } else {
+                MAX_LEN
+            };
+        }
+    )*};
+}
+
+lengths!(i8, i16, i32, i64);
+
+/// One byte, 0 or 1; other values are refused when read.
+impl LcmValue for bool {
+    fn put(&self, _what: &'static str, w: &mut LcmWriter) -> Result<(), LcmError> {
+        w.buf.push(u8::from(*self));
+        Ok(())
+    }
+
+    fn get(r: &mut LcmReader<'_>) -> Result<Self, LcmError> {
+        let offset = r.pos;
+        match r.take::<1>()?[0] {
+            0 => Ok(false),
+            1 => Ok(true),
+            value => Err(LcmError::Bool { offset, value }),
+        }
+    }
+}
+
+/// An `int32` length that counts the terminating NUL, the UTF-8 bytes, the NUL.
+impl LcmValue for String {
+    fn put(&self, what: &'static str, w: &mut LcmWriter) -> Result<(), LcmError> {
+        let len: i32 = length(what, self.len() + 1)?;
+        len.put(what, w)?;
+        w.buf.extend_from_slice(self.as_bytes());
+        w.buf.push(0);
+        Ok(())
+    }
+
+    fn get(r: &mut LcmReader<'_>) -> Result<Self, LcmError> {
+        let offset = r.pos;
+        let (_, n) = r.get_len::<i32>(1)?;
+        if n == 0 {
+            return Err(LcmError::MissingNul { offset });
+        }
+        let bytes = r.take_slice(n)?;
+        let (body, nul) = bytes.split_at(n - 1);
+        if nul != [0] {
+            return Err(LcmError::MissingNul { offset });
+        }
+        std::str::from_utf8(body)
+            .map(str::to_owned)
+            .map_err(|_| LcmError::Utf8 { offset })
+    }
+}
+
+/// A fixed dimension: the elements in order, no prefix.
+impl<T: LcmValue + Default, const N: usize> LcmValue for [T; N] {
+    fn put(&self, what: &'static str, w: &mut LcmWriter) -> Result<(), LcmError> {
+        w.put_all(what, self)
+    }
+
+    fn get(r: &mut LcmReader<'_>) -> Result<Self, LcmError> {
+        r.get_array(T::get)
+    }
+}
+
+/// The value of the length member `what` for an array of `len` elements.
+pub fn length<T: LcmLength>(what: &'static str, len: usize) -> Result<T, LcmError> {
+    let too_long = LcmError::TooLong {
+        what,
+        len,
+        max: T::MAX,
+    };
+    if len > T::MAX {
+        return Err(too_long);
+    }
+    T::try_from(len).map_err(|_| too_long)
+}
+
+/// Fails unless the array `what` has the `len` elements its length member `size` says.
+pub fn check_len<T: LcmLength>(what: &'static str, len: usize, size: T) -> Result<(), LcmError> {
+    let expected: i64 = size.into();
+    if i64::try_from(len) == Ok(expected) {
+        Ok(())
+    } else {
+        Err(LcmError::LengthMismatch {
+            what,
+            len,
+            expected,
+        })
+    }
+}
+
+/// Appends LCM-encoded values to a byte vector.
 #[derive(Debug, Default, Clone)]
 pub struct LcmWriter {
     buf: Vec<u8>,
@@ -22,75 +151,37 @@ impl LcmWriter {
         self.buf.extend_from_slice(&v.to_be_bytes());
     }
 
-    /// Writes an `int64_t`.
-    pub fn put_i64(&mut self, v: i64) {
-        self.buf.extend_from_slice(&v.to_be_bytes());
+    /// Writes the member `what`.
+    pub fn put<T: LcmValue>(&mut self, what: &'static str, v: &T) -> Result<(), LcmError> {
+        v.put(what, self)
     }
 
-    /// Writes an `int32_t`.
-    pub fn put_i32(&mut self, v: i32) {
-        self.buf.extend_from_slice(&v.to_be_bytes());
-    }
-
-    /// Writes a `double`.
-    pub fn put_f64(&mut self, v: f64) {
-        self.buf.extend_from_slice(&v.to_bits().to_be_bytes());
-    }
-
-    /// Writes a `boolean` (one byte, 0 or 1).
-    pub fn put_bool(&mut self, v: bool) {
-        self.buf.push(u8::from(v));
-    }
-
-    /// Writes a `string`: `int32` length counting the NUL, the bytes, the NUL.
-    pub fn put_str(&mut self, what: &'static str, s: &str) -> Result<(), LcmError> {
-        let len = s.len() + 1;
-        if len > MAX_LEN {
-            return Err(LcmError::TooLong {
-                what,
-                len,
-                max: MAX_LEN,
-            });
-        }
-        // len <= MAX_LEN < i32::MAX, so the cast is exact.
-        self.put_i32(len as i32);
-        self.buf.extend_from_slice(s.as_bytes());
-        self.buf.push(0);
-        Ok(())
-    }
-
-    /// Writes the `int32` length member that sizes a later array.
-    pub fn put_len(&mut self, what: &'static str, len: usize) -> Result<(), LcmError> {
-        if len > MAX_LEN {
-            return Err(LcmError::TooLong {
-                what,
-                len,
-                max: MAX_LEN,
-            });
-        }
-        self.put_i32(len as i32);
-        Ok(())
-    }
-
-    /// Writes the elements of a `double` array (no prefix).
-    pub fn put_f64s(&mut self, v: &[f64]) {
-        for x in v {
-            self.put_f64(*x);
-        }
+    /// Writes the elements of the array `what` (no prefix: its length is another member).
+    pub fn put_all<T: LcmValue>(&mut self, what: &'static str, v: &[T]) -> Result<(), LcmError> {
+        v.iter().try_for_each(|x| x.put(what, self))
     }
 }
+
+/// How deep structs may nest in a buffer: a type that holds itself through an array could
+/// otherwise make a corrupt buffer recurse until the stack overflows.
+pub const MAX_DEPTH: usize = 64;
 
 /// Reads LCM-encoded values from a byte slice, checking every length.
 #[derive(Debug, Clone)]
 pub struct LcmReader<'a> {
     buf: &'a [u8],
     pos: usize,
+    depth: usize,
 }
 
 impl<'a> LcmReader<'a> {
     /// A reader at the start of `buf`.
     pub fn new(buf: &'a [u8]) -> Self {
-        Self { buf, pos: 0 }
+        Self {
+            buf,
+            pos: 0,
+            depth: 0,
+        }
     }
 
     /// Bytes not read yet.
@@ -129,89 +220,71 @@ impl<'a> LcmReader<'a> {
 
     /// Reads a raw `u64` (the fingerprint).
     pub fn get_u64(&mut self) -> Result<u64, LcmError> {
-        self.take::<8>().map(u64::from_be_bytes)
+        self.take().map(u64::from_be_bytes)
     }
 
-    /// Reads an `int64_t`.
-    pub fn get_i64(&mut self) -> Result<i64, LcmError> {
-        self.take::<8>().map(i64::from_be_bytes)
+    /// Reads a member.
+    pub fn get<T: LcmValue>(&mut self) -> Result<T, LcmError> {
+        T::get(self)
     }
 
-    /// Reads an `int32_t`.
-    pub fn get_i32(&mut self) -> Result<i32, LcmError> {
-        self.take::<4>().map(i32::from_be_bytes)
-    }
-
-    /// Reads a `double`.
-    pub fn get_f64(&mut self) -> Result<f64, LcmError> {
-        self.take::<8>()
-            .map(|b| f64::from_bits(u64::from_be_bytes(b)))
-    }
-
-    /// Reads a `boolean`; only 0 and 1 are accepted.
-    pub fn get_bool(&mut self) -> Result<bool, LcmError> {
+    /// Reads a length member and its value as a length, checked against [`MAX_LEN`] and,
+    /// for arrays of elements of at least `elem_size` bytes, against the rest of the buffer.
+    pub fn get_len<T: LcmLength>(&mut self, elem_size: usize) -> Result<(T, usize), LcmError> {
         let offset = self.pos;
-        match self.take::<1>()?[0] {
-            0 => Ok(false),
-            1 => Ok(true),
-            value => Err(LcmError::Bool { offset, value }),
+        let v = T::get(self)?;
+        let len: i64 = v.into();
+        let max = match elem_size {
+            0 => MAX_LEN,
+            size => MAX_LEN.min(self.remaining() / size),
+        };
+        match usize::try_from(len) {
+            Ok(n) if n <= max => Ok((v, n)),
+            _ => Err(LcmError::Length { offset, len, max }),
         }
     }
 
-    /// Reads a `string`.
-    pub fn get_string(&mut self) -> Result<String, LcmError> {
-        let offset = self.pos;
-        let len = self.get_i32()?;
-        let n = self.check_len(offset, i64::from(len), 1)?;
-        if n == 0 {
-            return Err(LcmError::MissingNul { offset });
+    /// Reads a nested struct with `f`, at most [`MAX_DEPTH`] deep.
+    pub fn nested<T>(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> Result<T, LcmError>,
+    ) -> Result<T, LcmError> {
+        if self.depth == MAX_DEPTH {
+            return Err(LcmError::TooDeep {
+                offset: self.pos,
+                max: MAX_DEPTH,
+            });
         }
-        let bytes = self.take_slice(n)?;
-        let (body, nul) = bytes.split_at(n - 1);
-        if nul != [0] {
-            return Err(LcmError::MissingNul { offset });
-        }
-        std::str::from_utf8(body)
-            .map(str::to_owned)
-            .map_err(|_| LcmError::Utf8 { offset })
+        self.depth += 1;
+        let v = f(self);
+        self.depth -= 1;
+        v
     }
 
-    /// Reads an `int32_t` member that sizes a later array of elements of `elem_size` bytes,
-    /// and checks it against the rest of the buffer and [`MAX_LEN`].
-    pub fn get_len(&mut self, elem_size: usize) -> Result<usize, LcmError> {
-        let offset = self.pos;
-        let len = self.get_i32()?;
-        self.check_len(offset, i64::from(len), elem_size)
-    }
-
-    /// Reads `n` doubles.
-    pub fn get_f64s(&mut self, n: usize) -> Result<Vec<f64>, LcmError> {
-        let bytes = self.take_slice(n.saturating_mul(8))?;
-        Ok(bytes
-            .chunks_exact(8)
-            .map(|c| {
-                let mut b = [0u8; 8];
-                b.copy_from_slice(c);
-                f64::from_bits(u64::from_be_bytes(b))
-            })
-            .collect())
-    }
-
-    /// Reads a fixed-size `double` array.
-    pub fn get_f64_array<const N: usize>(&mut self) -> Result<[f64; N], LcmError> {
-        let mut out = [0.0; N];
-        for x in &mut out {
-            *x = self.get_f64()?;
+    /// Reads `n` elements with `f`.
+    pub fn get_vec<T>(
+        &mut self,
+        n: usize,
+        mut f: impl FnMut(&mut Self) -> Result<T, LcmError>,
+    ) -> Result<Vec<T>, LcmError> {
+        // A zero-sized element can be announced more often than bytes remain.
+        let mut out = Vec::with_capacity(n.min(self.remaining()));
+        for _ in 0..n {
+            out.push(f(self)?);
         }
         Ok(out)
     }
 
-    fn check_len(&self, offset: usize, len: i64, elem_size: usize) -> Result<usize, LcmError> {
-        let max = MAX_LEN.min(self.remaining() / elem_size.max(1));
-        match usize::try_from(len) {
-            Ok(n) if n <= max => Ok(n),
-            _ => Err(LcmError::Length { offset, len, max }),
+    /// Reads `N` elements with `f`.
+    pub fn get_array<T: Default, const N: usize>(
+        &mut self,
+        mut f: impl FnMut(&mut Self) -> Result<T, LcmError>,
+    ) -> Result<[T; N], LcmError> {
+        let mut out: [T; N] = std::array::from_fn(|_| T::default());
+        for x in &mut out {
+            *x = f(self)?;
         }
+        Ok(out)
     }
 }
 
@@ -219,45 +292,57 @@ impl<'a> LcmReader<'a> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn string_layout_counts_the_nul() {
+    fn bytes_of<T: LcmValue>(v: &T) -> Vec<u8> {
         let mut w = LcmWriter::new();
-        w.put_str("s", "ab").unwrap();
-        assert_eq!(w.into_bytes(), [0, 0, 0, 3, b'a', b'b', 0]);
+        w.put("v", v).unwrap();
+        w.into_bytes()
     }
 
     #[test]
-    fn integers_are_big_endian() {
-        let mut w = LcmWriter::new();
-        w.put_i32(-2);
-        w.put_i64(0x0102_0304_0506_0708);
-        w.put_f64(1.0);
-        let b = w.into_bytes();
-        assert_eq!(&b[..4], &[0xff, 0xff, 0xff, 0xfe]);
-        assert_eq!(&b[4..12], &[1, 2, 3, 4, 5, 6, 7, 8]);
-        assert_eq!(&b[12..], &[0x3f, 0xf0, 0, 0, 0, 0, 0, 0]);
+    fn string_layout_counts_the_nul() {
+        assert_eq!(bytes_of(&"ab".to_owned()), [0, 0, 0, 3, b'a', b'b', 0]);
+    }
+
+    #[test]
+    fn numbers_are_big_endian() {
+        assert_eq!(bytes_of(&-2i32), [0xff, 0xff, 0xff, 0xfe]);
+        assert_eq!(
+            bytes_of(&0x0102_0304_0506_0708i64),
+            [1, 2, 3, 4, 5, 6, 7, 8]
+        );
+        assert_eq!(bytes_of(&-2i16), [0xff, 0xfe]);
+        assert_eq!(bytes_of(&-2i8), [0xfe]);
+        assert_eq!(bytes_of(&200u8), [200]);
+        assert_eq!(bytes_of(&1.0f64), [0x3f, 0xf0, 0, 0, 0, 0, 0, 0]);
+        assert_eq!(bytes_of(&1.0f32), [0x3f, 0x80, 0, 0]);
+        assert_eq!(bytes_of(&[true, false]), [1, 0]);
     }
 
     #[test]
     fn bad_strings_are_errors() {
+        let read = |b: &[u8]| LcmReader::new(b).get::<String>();
         // No NUL at the end.
-        let mut r = LcmReader::new(&[0, 0, 0, 2, b'a', b'b']);
-        assert_eq!(r.get_string(), Err(LcmError::MissingNul { offset: 0 }));
+        assert_eq!(
+            read(&[0, 0, 0, 2, b'a', b'b']),
+            Err(LcmError::MissingNul { offset: 0 })
+        );
         // Zero length: not even a NUL.
-        let mut r = LcmReader::new(&[0, 0, 0, 0]);
-        assert_eq!(r.get_string(), Err(LcmError::MissingNul { offset: 0 }));
+        assert_eq!(read(&[0, 0, 0, 0]), Err(LcmError::MissingNul { offset: 0 }));
         // Negative length.
-        let mut r = LcmReader::new(&[0xff, 0xff, 0xff, 0xff, 0]);
         assert!(matches!(
-            r.get_string(),
+            read(&[0xff, 0xff, 0xff, 0xff, 0]),
             Err(LcmError::Length { len: -1, .. })
         ));
         // Longer than the buffer.
-        let mut r = LcmReader::new(&[0x7f, 0xff, 0xff, 0xff, 0]);
-        assert!(matches!(r.get_string(), Err(LcmError::Length { .. })));
+        assert!(matches!(
+            read(&[0x7f, 0xff, 0xff, 0xff, 0]),
+            Err(LcmError::Length { .. })
+        ));
         // Invalid UTF-8.
-        let mut r = LcmReader::new(&[0, 0, 0, 2, 0xff, 0]);
-        assert_eq!(r.get_string(), Err(LcmError::Utf8 { offset: 0 }));
+        assert_eq!(
+            read(&[0, 0, 0, 2, 0xff, 0]),
+            Err(LcmError::Utf8 { offset: 0 })
+        );
     }
 
     #[test]
@@ -267,16 +352,44 @@ mod tests {
         bytes.extend_from_slice(&[0; 8]);
         let mut r = LcmReader::new(&bytes);
         assert!(matches!(
-            r.get_len(8),
+            r.get_len::<i32>(8),
             Err(LcmError::Length { len: 2, max: 1, .. })
         ));
+        // Elements of no fixed size are bounded by MAX_LEN alone.
+        let mut r = LcmReader::new(&bytes);
+        assert_eq!(r.get_len::<i32>(0), Ok((2, 2)));
+    }
+
+    #[test]
+    fn lengths_fit_their_member_type() {
+        assert_eq!(length::<i8>("n", 127), Ok(127i8));
+        assert_eq!(
+            length::<i8>("n", 128),
+            Err(LcmError::TooLong {
+                what: "n",
+                len: 128,
+                max: 127
+            })
+        );
+        assert!(matches!(
+            length::<i64>("n", MAX_LEN + 1),
+            Err(LcmError::TooLong { max: MAX_LEN, .. })
+        ));
+        assert_eq!(check_len("a", 3, 3i16), Ok(()));
+        assert_eq!(
+            check_len("a", 2, 3i16),
+            Err(LcmError::LengthMismatch {
+                what: "a",
+                len: 2,
+                expected: 3
+            })
+        );
     }
 
     #[test]
     fn booleans_other_than_0_1_are_errors() {
-        let mut r = LcmReader::new(&[2]);
         assert_eq!(
-            r.get_bool(),
+            LcmReader::new(&[2]).get::<bool>(),
             Err(LcmError::Bool {
                 offset: 0,
                 value: 2

@@ -54,6 +54,24 @@ pub enum LcmError {
         /// Its value.
         value: u8,
     },
+    /// An array's length is not what its length member says (arrays that share one).
+    #[error("{what} has {len} elements, its length member says {expected}")]
+    LengthMismatch {
+        /// Which member.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length member's value.
+        expected: i64,
+    },
+    /// Structs nest deeper than [`super::MAX_DEPTH`].
+    #[error("struct at byte {offset} nested more than {max} deep")]
+    TooDeep {
+        /// Where the struct starts.
+        offset: usize,
+        /// The deepest nesting read.
+        max: usize,
+    },
     /// Bytes remain after the last member.
     #[error("{extra} bytes left after the message")]
     Trailing {

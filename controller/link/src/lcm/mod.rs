@@ -5,15 +5,17 @@
 //! a string is an `int32` length that counts the terminating NUL, then the bytes and the NUL;
 //! an array carries no prefix of its own: its length is a constant or an earlier member.
 //!
+//! The message types and their codecs are generated from the `.lcm` files by `build.rs`
+//! (`controller/link/lcmgen`); this module is what the generated code calls.
+//!
 //! The reader never panics: every read checks the remaining length first, and every length
 //! read from the wire is checked against the buffer and against [`MAX_LEN`] before anything is
 //! allocated.
 
 mod codec;
 mod error;
-pub mod fingerprint;
 
-pub use codec::{LcmReader, LcmWriter};
+pub use codec::{check_len, length, LcmLength, LcmReader, LcmValue, LcmWriter, MAX_DEPTH};
 pub use error::LcmError;
 
 /// The largest string (bytes, NUL included) or array (elements) the codec accepts, so that a
@@ -24,7 +26,8 @@ pub const MAX_LEN: usize = 1 << 20;
 pub trait LcmMessage: Sized {
     /// The LCM type name, `package.struct`, e.g. `naodrl.robot_state_t`.
     const TYPE_NAME: &'static str;
-    /// The fingerprint that leads every encoded message, as lcm-gen computes it.
+    /// The fingerprint that leads every encoded message, as lcm-gen computes it (the
+    /// generator computes it at build time).
     const FINGERPRINT: u64;
 
     /// Writes the members (not the fingerprint).

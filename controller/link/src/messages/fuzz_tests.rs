@@ -2,7 +2,8 @@
 //! round trips.
 
 use super::schema_tests::{
-    sample_command, sample_controller_episode, sample_episode, sample_state, sample_step,
+    sample_all_types, sample_command, sample_controller_episode, sample_episode, sample_state,
+    sample_step,
 };
 use super::*;
 use crate::lcm::LcmMessage;
@@ -10,7 +11,8 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// Buffers per decoder; five decoders make a million.
+/// Buffers per decoder; the five message types make a million, the generator's test type
+/// adds its own.
 const PER_DECODER: usize = 200_000;
 
 fn mutate(rng: &mut ChaCha8Rng, seed: &[u8]) -> Vec<u8> {
@@ -75,6 +77,7 @@ fn a_million_fuzzed_buffers_never_panic() {
         fuzz(&sample_step(), 3),
         fuzz(&sample_episode(), 4),
         fuzz(&sample_controller_episode(), 5),
+        fuzz(&sample_all_types(), 6),
     ];
     // Single-bit flips in doubles decode fine, so every decoder accepted some buffers.
     assert!(ok.iter().all(|&n| n > 1000), "{ok:?}");

@@ -1,208 +1,15 @@
-//! Checks the hand-written codecs against the `.lcm` files, with a parser, a hash and a
-//! decoder written here independently of the crate's own.
+//! The generated codecs against python-lcm's bytes, and the generator's output for every kind
+//! of member (`lcmgen/test_types.lcm`). A generated type cannot drift from its `.lcm` file;
+//! what these check is that the generator writes what lcm-gen's classes write.
 
 use super::*;
 use crate::lcm::{LcmError, LcmMessage};
-use std::collections::HashMap;
 
-const ROBOT_STATE_LCM: &str = include_str!("../../lcm/robot_state_t.lcm");
-const WALK_COMMAND_LCM: &str = include_str!("../../lcm/walk_command_t.lcm");
-const STEP_TELEMETRY_LCM: &str = include_str!("../../lcm/step_telemetry_t.lcm");
-const EPISODE_SUMMARY_LCM: &str = include_str!("../../lcm/episode_summary_t.lcm");
-const CONTROLLER_EPISODE_LCM: &str = include_str!("../../lcm/controller_episode_t.lcm");
-
-/// A parsed member: name, type, dimensions as (is_variable, size text).
-#[derive(Debug)]
-struct Field {
-    name: String,
-    ty: String,
-    dims: Vec<(bool, String)>,
-}
-
-#[derive(Debug)]
-struct Schema {
-    package: String,
-    name: String,
-    fields: Vec<Field>,
-}
-
-fn tokens(text: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    for line in text.lines() {
-        let line = line.split("//").next().unwrap_or("");
-        let mut cur = String::new();
-        for ch in line.chars() {
-            if ch.is_whitespace() || "{}[];,".contains(ch) {
-                if !cur.is_empty() {
-                    out.push(std::mem::take(&mut cur));
-                }
-                if !ch.is_whitespace() {
-                    out.push(ch.to_string());
-                }
-            } else {
-                cur.push(ch);
-            }
-        }
-        if !cur.is_empty() {
-            out.push(cur);
-        }
-    }
-    out
-}
-
-fn parse(text: &str) -> Schema {
-    let t = tokens(text);
-    assert_eq!(t[0], "package");
-    assert_eq!(t[2], ";");
-    assert_eq!(t[3], "struct");
-    assert_eq!(t[5], "{");
-    let mut fields = Vec::new();
-    let mut i = 6;
-    while t[i] != "}" {
-        let ty = t[i].clone();
-        let name = t[i + 1].clone();
-        i += 2;
-        let mut dims = Vec::new();
-        while t[i] == "[" {
-            let size = t[i + 1].clone();
-            assert_eq!(t[i + 2], "]");
-            dims.push((size.parse::<i64>().is_err(), size));
-            i += 3;
-        }
-        assert_eq!(t[i], ";", "after member {name}");
-        i += 1;
-        fields.push(Field { name, ty, dims });
-    }
-    Schema {
-        package: t[1].clone(),
-        name: t[4].clone(),
-        fields,
-    }
-}
-
-/// lcm-gen's hash, written over u64 with an explicit sign-filling shift.
-fn schema_fingerprint(s: &Schema) -> u64 {
-    fn upd(v: u64, c: i64) -> u64 {
-        let sra55 = if v >> 63 == 1 {
-            (v >> 55) | !(u64::MAX >> 55)
-        } else {
-            v >> 55
-        };
-        ((v << 8) ^ sra55).wrapping_add(c as u64)
-    }
-    fn upd_str(mut v: u64, s: &str) -> u64 {
-        v = upd(v, s.len() as i64);
-        for b in s.bytes() {
-            v = upd(v, i64::from(b as i8));
-        }
-        v
-    }
-    let mut v: u64 = 0x1234_5678;
-    for f in &s.fields {
-        v = upd_str(v, &f.name);
-        v = upd_str(v, &f.ty);
-        v = upd(v, f.dims.len() as i64);
-        for (var, size) in &f.dims {
-            v = upd(v, i64::from(*var));
-            v = upd_str(v, size);
-        }
-    }
-    v.rotate_left(1)
-}
-
-#[derive(Debug, Clone, PartialEq)]
-enum Value {
-    I64(i64),
-    I32(i32),
-    F64(u64),
-    Str(String),
-    Bool(bool),
-    F64s(Vec<u64>),
-}
-
-/// Decodes a buffer by walking the schema (fingerprint checked by the caller).
-fn schema_decode(s: &Schema, bytes: &[u8]) -> HashMap<String, Value> {
-    let mut pos = 8;
-    let mut take = |n: usize| {
-        let b = bytes[pos..pos + n].to_vec();
-        pos += n;
-        b
-    };
-    let mut out: HashMap<String, Value> = HashMap::new();
-    for f in &s.fields {
-        let scalar = |take: &mut dyn FnMut(usize) -> Vec<u8>| -> Value {
-            match f.ty.as_str() {
-                "int64_t" => Value::I64(i64::from_be_bytes(take(8).try_into().unwrap())),
-                "int32_t" => Value::I32(i32::from_be_bytes(take(4).try_into().unwrap())),
-                "double" => Value::F64(u64::from_be_bytes(take(8).try_into().unwrap())),
-                "boolean" => Value::Bool(take(1)[0] != 0),
-                "string" => {
-                    let n = i32::from_be_bytes(take(4).try_into().unwrap()) as usize;
-                    let b = take(n);
-                    assert_eq!(b[n - 1], 0);
-                    Value::Str(String::from_utf8(b[..n - 1].to_vec()).unwrap())
-                }
-                other => panic!("type {other} not in this test"),
-            }
-        };
-        let v = match f.dims.as_slice() {
-            [] => scalar(&mut take),
-            [(var, size)] => {
-                assert_eq!(f.ty, "double");
-                let n = if *var {
-                    match out[size.as_str()] {
-                        Value::I32(n) => n as usize,
-                        ref v => panic!("size {size} is {v:?}"),
-                    }
-                } else {
-                    size.parse().unwrap()
-                };
-                let xs = (0..n)
-                    .map(|_| u64::from_be_bytes(take(8).try_into().unwrap()))
-                    .collect();
-                Value::F64s(xs)
-            }
-            _ => panic!("multi-dimensional arrays not in this test"),
-        };
-        out.insert(f.name.clone(), v);
-    }
-    assert_eq!(
-        pos,
-        bytes.len(),
-        "schema walk must consume the whole buffer"
-    );
-    out
-}
-
-fn f(x: f64) -> Value {
-    Value::F64(x.to_bits())
-}
-fn fs(x: &[f64]) -> Value {
-    Value::F64s(x.iter().map(|v| v.to_bits()).collect())
-}
-fn s(x: &str) -> Value {
-    Value::Str(x.to_owned())
-}
-
-fn check<M: LcmMessage>(text: &str, msg: &M, expected: Vec<(&str, Value)>) {
-    let schema = parse(text);
-    assert_eq!(schema.package, "naodrl");
-    assert_eq!(format!("{}.{}", schema.package, schema.name), M::TYPE_NAME);
-    assert_eq!(
-        schema_fingerprint(&schema),
-        M::FINGERPRINT,
-        "{}",
-        M::TYPE_NAME
-    );
-    let names: Vec<&str> = schema.fields.iter().map(|f| f.name.as_str()).collect();
-    let listed: Vec<&str> = expected.iter().map(|(n, _)| *n).collect();
-    assert_eq!(names, listed, "member list of {}", M::TYPE_NAME);
-    let bytes = msg.encode().unwrap();
-    assert_eq!(&bytes[..8], &M::FINGERPRINT.to_be_bytes());
-    let decoded = schema_decode(&schema, &bytes);
-    for (name, v) in expected {
-        assert_eq!(decoded[name], v, "{}.{name}", M::TYPE_NAME);
-    }
+fn hex(s: &str) -> Vec<u8> {
+    (0..s.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
+        .collect()
 }
 
 pub(crate) fn sample_state() -> RobotState {
@@ -286,132 +93,6 @@ pub(crate) fn sample_controller_episode() -> ControllerEpisode {
     }
 }
 
-#[test]
-fn robot_state_matches_its_lcm_file() {
-    let m = sample_state();
-    check(
-        ROBOT_STATE_LCM,
-        &m,
-        vec![
-            ("utime", Value::I64(m.utime)),
-            ("seq", Value::I64(m.seq)),
-            ("session", Value::I64(m.session)),
-            ("age_us", Value::I32(m.age_us)),
-            ("robot_id", s(&m.robot_id)),
-            ("rho", f(m.rho)),
-            ("gamma", f(m.gamma)),
-            ("phi", f(m.phi)),
-            ("psi", f(m.psi)),
-            ("ball_seen", Value::Bool(m.ball_seen)),
-            ("odometry", fs(&m.odometry)),
-            ("velocity", fs(&m.velocity)),
-            ("episode", Value::I64(m.episode)),
-            ("done", Value::Bool(m.done)),
-            ("reward", fs(&m.reward)),
-        ],
-    );
-}
-
-#[test]
-fn walk_command_matches_its_lcm_file() {
-    let m = sample_command();
-    check(
-        WALK_COMMAND_LCM,
-        &m,
-        vec![
-            ("utime", Value::I64(m.utime)),
-            ("seq", Value::I64(m.seq)),
-            ("session", Value::I64(m.session)),
-            ("age_us", Value::I32(m.age_us)),
-            ("vx", f(m.vx)),
-            ("vy", f(m.vy)),
-            ("vtheta", f(m.vtheta)),
-            ("ttl_ms", Value::I32(m.ttl_ms)),
-        ],
-    );
-}
-
-#[test]
-fn step_telemetry_matches_its_lcm_file() {
-    let m = sample_step();
-    check(
-        STEP_TELEMETRY_LCM,
-        &m,
-        vec![
-            ("utime", Value::I64(m.utime)),
-            ("episode", Value::I64(m.episode)),
-            ("step", Value::I64(m.step)),
-            ("scheme", s(&m.scheme)),
-            ("n_state", Value::I32(4)),
-            ("state", fs(&m.state)),
-            ("n_action", Value::I32(3)),
-            ("action", fs(&m.action)),
-            ("n_reward", Value::I32(3)),
-            ("reward", fs(&m.reward)),
-            ("epsilon", f(m.epsilon)),
-            ("beta", f(m.beta)),
-        ],
-    );
-}
-
-#[test]
-fn episode_summary_matches_its_lcm_file() {
-    let m = sample_episode();
-    check(
-        EPISODE_SUMMARY_LCM,
-        &m,
-        vec![
-            ("utime", Value::I64(m.utime)),
-            ("run", s(&m.run)),
-            ("scheme", s(&m.scheme)),
-            ("run_index", Value::I32(m.run_index)),
-            ("episode", Value::I64(m.episode)),
-            ("steps", Value::I32(m.steps)),
-            ("ret", f(m.ret)),
-            ("end_cause", s(&m.end_cause)),
-            ("goal", Value::Bool(m.goal)),
-            ("speed_pct", f(m.speed_pct)),
-            ("fault_pct", f(m.fault_pct)),
-            ("fitness", f(m.fitness)),
-            ("epsilon", f(m.epsilon)),
-            ("beta", f(m.beta)),
-        ],
-    );
-}
-
-#[test]
-fn controller_episode_matches_its_lcm_file() {
-    let m = sample_controller_episode();
-    check(
-        CONTROLLER_EPISODE_LCM,
-        &m,
-        vec![
-            ("utime", Value::I64(m.utime)),
-            ("run", s(&m.run)),
-            ("scheme", s(&m.scheme)),
-            ("episode", Value::I64(m.episode)),
-            ("steps", Value::I64(m.steps)),
-            ("ret", f(m.ret)),
-            ("epsilon", f(m.epsilon)),
-            ("beta", f(m.beta)),
-            ("updates", Value::I64(m.updates)),
-            ("rejected", Value::I64(m.rejected)),
-        ],
-    );
-}
-
-#[test]
-fn independent_hash_reproduces_lcm_example_t() {
-    let text = "package exlcm;\nstruct example_t {\n int64_t timestamp;\n double position[3];\n \
-                double orientation[4];\n int32_t num_ranges;\n int16_t ranges[num_ranges];\n \
-                string name;\n boolean enabled;\n}\n";
-    let schema = parse(text);
-    assert_eq!(
-        schema_fingerprint(&schema),
-        0x1baa_9e29_b0fb_aa8b_u64.rotate_left(1)
-    );
-}
-
 fn roundtrip<M: LcmMessage + PartialEq + std::fmt::Debug>(m: &M) {
     let bytes = m.encode().unwrap();
     assert_eq!(&M::decode(&bytes).unwrap(), m);
@@ -446,22 +127,6 @@ fn roundtrips_truncations_trailing_and_fingerprints() {
 }
 
 #[test]
-fn fingerprints_are_distinct() {
-    let fps = [
-        RobotState::FINGERPRINT,
-        WalkCommand::FINGERPRINT,
-        StepTelemetry::FINGERPRINT,
-        EpisodeSummary::FINGERPRINT,
-        ControllerEpisode::FINGERPRINT,
-    ];
-    for i in 0..fps.len() {
-        for j in i + 1..fps.len() {
-            assert_ne!(fps[i], fps[j]);
-        }
-    }
-}
-
-#[test]
 fn huge_lengths_are_errors() {
     // step_telemetry with n_state = i32::MAX and n_state = -1.
     let m = sample_step();
@@ -493,17 +158,142 @@ fn huge_lengths_are_errors() {
     ));
 }
 
+/// The types of `lcmgen/test_types.lcm`.
+mod test_types {
+    include!(concat!(env!("OUT_DIR"), "/test_types.rs"));
+}
+
+use test_types::{AllTypes, Label, Point, Tree};
+
+fn point(x: f64, y: f64, name: &str) -> Point {
+    Point {
+        x,
+        y,
+        label: Label { name: name.into() },
+    }
+}
+
+fn tree(value: i32, children: Vec<Tree>) -> Tree {
+    Tree { children, value }
+}
+
+pub(crate) fn sample_all_types() -> AllTypes {
+    AllTypes {
+        i8: -5,
+        i16: -300,
+        i32: 70_000,
+        i64: -(1 << 40),
+        f32: 1.5,
+        f64: -2.25,
+        text: "h\u{e9}llo".into(),
+        flag: true,
+        raw: 200,
+        r#type: "kw".into(),
+        quad: [1, 2, 3, 250],
+        blob: vec![9, 8, 7],
+        cols: 3,
+        grid: vec![vec![1.0, 2.0, 3.0], vec![4.0, 5.0, 6.0]],
+        flags: vec![true, false],
+        pairs: [vec![1, -2, 3], vec![4, 5, -6]],
+        fixed: [[0.5, 1.0, 1.5], [2.0, 2.5, 3.0]],
+        origin: point(1.0, 2.0, "o"),
+        corners: [point(3.0, 4.0, "a"), point(5.0, 6.0, "b")],
+        path: vec![point(7.0, 8.0, "p")],
+        tree: tree(0, vec![tree(1, vec![]), tree(2, vec![tree(3, vec![])])]),
+    }
+}
+
+/// `encode()` of the classes lcm-gen (lcm 1.5.3) generates from `lcmgen/test_types.lcm`, for
+/// the values of `sample_all_types`: the fingerprints (see `lcmgen::tests`) and every kind of
+/// member.
+#[test]
+fn test_types_match_python_lcm() {
+    let all = "67f71b6aad7dab36fbfed400011170ffffff00000000003fc00000c002000000000000000000\
+               0768c3a96c6c6f0001c8000000036b7700010203fa030908070002000000033ff0000000000000\
+               4000000000000000400800000000000040100000000000004014000000000000401800000000\
+               000001000000000000000001fffffffffffffffe000000000000000300000000000000040000\
+               000000000005fffffffffffffffa3f0000003f8000003fc00000400000004020000040400000\
+               3ff00000000000004000000000000000000000026f0040080000000000004010000000000000\
+               000000026100401400000000000040180000000000000000000262000000000000000001401c\
+               00000000000040200000000000000000000270000000000200000000000000010000000100000\
+               000000000030000000200000000";
+    let tree = "277ca80737fc3570000000020000000000000001000000010000000000000003000000020000\
+                0000";
+    let m = sample_all_types();
+    assert_eq!(m.encode().unwrap(), hex(all));
+    assert_eq!(AllTypes::decode(&hex(all)).unwrap(), m);
+    assert_eq!(m.tree.encode().unwrap(), hex(tree));
+    roundtrip(&m);
+}
+
+#[test]
+fn a_recursive_type_nests_at_most_max_depth() {
+    let deep = |n: usize| (0..n).fold(tree(0, vec![]), |t, i| tree(i as i32, vec![t]));
+    let ok = deep(crate::lcm::MAX_DEPTH);
+    assert_eq!(Tree::decode(&ok.encode().unwrap()).unwrap(), ok);
+    let bytes = deep(crate::lcm::MAX_DEPTH + 1).encode().unwrap();
+    assert!(matches!(
+        Tree::decode(&bytes),
+        Err(LcmError::TooDeep { max: 64, .. })
+    ));
+}
+
+#[test]
+fn test_types_constants() {
+    assert_eq!(AllTypes::SMALL, -8i8);
+    assert_eq!(AllTypes::MIDDLE, 0x7fffi16);
+    assert_eq!(AllTypes::HUGE, i64::MAX);
+    assert_eq!(AllTypes::RATIO, 0.5f32);
+    assert_eq!(AllTypes::SCALE, 1e-3f64);
+}
+
+#[test]
+fn arrays_that_share_a_length_must_agree() {
+    // rows is derived from grid, and flags must have as many elements.
+    let mut m = sample_all_types();
+    m.flags.push(true);
+    assert_eq!(
+        m.encode(),
+        Err(LcmError::LengthMismatch {
+            what: "flags",
+            len: 3,
+            expected: 2
+        })
+    );
+    // cols sizes an inner dimension: it is a field, and every row must match it.
+    let mut m = sample_all_types();
+    m.grid[1].pop();
+    assert!(matches!(
+        m.encode(),
+        Err(LcmError::LengthMismatch {
+            what: "grid",
+            len: 2,
+            expected: 3
+        })
+    ));
+    let mut m = sample_all_types();
+    m.pairs[0].push(0);
+    assert!(matches!(
+        m.encode(),
+        Err(LcmError::LengthMismatch { what: "pairs", .. })
+    ));
+    // n_blob is an int8_t.
+    let mut m = sample_all_types();
+    m.blob = vec![0; 128];
+    assert_eq!(
+        m.encode(),
+        Err(LcmError::TooLong {
+            what: "n_blob",
+            len: 128,
+            max: 127
+        })
+    );
+}
+
 /// Fingerprints and encodings produced by the Python classes that `lcm-gen -p` (lcm 1.5.3)
 /// generates from our `.lcm` files, for the sample messages above.
 mod lcm_gen_known_answers {
     use super::*;
-
-    fn hex(s: &str) -> Vec<u8> {
-        (0..s.len())
-            .step_by(2)
-            .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
-            .collect()
-    }
 
     #[test]
     fn fingerprints_match_lcm_gen() {

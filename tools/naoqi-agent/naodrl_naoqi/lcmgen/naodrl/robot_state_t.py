@@ -9,8 +9,8 @@ import struct
 
 class robot_state_t(object):
     """
-    What the robot (or its emulator) perceives, once per control period.
-    Published on naodrl/robot/<robot>/state.
+    What the robot (or its emulator) perceives, once per control period, published on
+    `naodrl/robot/<robot>/state`.
     
     Order is checked within a session only: a restarted robot starts a new session (a fresh
     random id) and its seq again at 1. No receiver compares utime with its own clock; ages are
@@ -25,84 +25,96 @@ class robot_state_t(object):
 
     def __init__(self):
         self.utime = 0
-        """ LCM Type: int64_t """
+        """
+        The sender's wall clock, us since the Unix epoch: a label for logs, never compared
+        with the receiver's clock.
+        LCM Type: int64_t
+        """
+
         self.seq = 0
         """
-        the sender's wall clock, microseconds since the Unix epoch: a label for logs
+        Sequence number, +1 per message within one session.
         LCM Type: int64_t
         """
 
         self.session = 0
         """
-        sequence number, +1 per message within one session
+        The sender's session (boot) id: random and non-zero, new at each start, so that a
+        restarted sender is told from a reordered one.
         LCM Type: int64_t
         """
 
         self.age_us = 0
         """
-        the sender's session (boot) id: random, non-zero, new at each start
+        How old the perception is when sent, us, measured on the sender's clock.
         LCM Type: int32_t
         """
 
         self.robot_id = ""
         """
-        how old the perception is when sent, microseconds (sender's clock)
+        The robot's name (the `<robot>` of the key expressions).
         LCM Type: string
         """
 
         self.rho = 0.0
-        """ LCM Type: double """
+        """
+        Robot-ball distance, mm.
+        LCM Type: double
+        """
+
         self.gamma = 0.0
         """
-        robot-ball distance, mm
+        Ball bearing in the robot frame, deg.
         LCM Type: double
         """
 
         self.phi = 0.0
         """
-        ball bearing in the robot frame, deg
+        Robot-ball-target alignment angle, deg.
         LCM Type: double
         """
 
         self.psi = 0.0
         """
-        robot-ball-target alignment angle, deg
+        Ball-target distance, mm.
         LCM Type: double
         """
 
         self.ball_seen = False
         """
-        ball-target distance, mm
+        Whether the ball is currently seen; when not, rho, gamma, phi and psi are stale and
+        the bridge sends its safe command instead of asking the policy.
         LCM Type: boolean
         """
 
         self.odometry = [ 0.0 for dim0 in range(3) ]
         """
-        false: rho, gamma, phi, psi are stale, the bridge sends its safe command
+        Odometry: x mm, y mm, theta deg.
         LCM Type: double[3]
         """
 
         self.velocity = [ 0.0 for dim0 in range(3) ]
         """
-        x mm, y mm, theta deg
+        Executed body velocity: vx mm/s, vy mm/s, vtheta deg/s (zero once the robot stopped).
         LCM Type: double[3]
         """
 
         self.episode = 0
         """
-        executed body velocity: vx mm/s, vy mm/s, vtheta deg/s
+        Episode index on the robot side (0 first), so that a bridge that lost the terminal
+        state still sees the episode boundary.
         LCM Type: int64_t
         """
 
         self.done = False
         """
-        episode index on the robot side (0 first)
+        Terminal state: the next period starts episode + 1.
         LCM Type: boolean
         """
 
         self.reward = [ 0.0 for dim0 in range(3) ]
         """
-        terminal state: the next period starts episode + 1
+        The task's reward per agent for the last period, so that a bridge can learn online.
         LCM Type: double[3]
         """
 

@@ -9,7 +9,7 @@ import struct
 
 class walk_command_t(object):
     """
-    A walk velocity command. Published on naodrl/robot/<robot>/cmd/walk.
+    A walk velocity command, published on `naodrl/robot/<robot>/cmd/walk`.
     
     Order is checked within a session only: a restarted bridge starts a new session (a fresh
     random id) and its seq again at 1. The time to live is counted on the receiver's monotonic
@@ -25,46 +25,51 @@ class walk_command_t(object):
 
     def __init__(self):
         self.utime = 0
-        """ LCM Type: int64_t """
+        """
+        The sender's wall clock, us since the Unix epoch: a label for logs, never compared
+        with the receiver's clock.
+        LCM Type: int64_t
+        """
+
         self.seq = 0
         """
-        the sender's wall clock, microseconds since the Unix epoch: a label for logs
+        Sequence number, +1 per message within one session.
         LCM Type: int64_t
         """
 
         self.session = 0
         """
-        sequence number, +1 per message within one session
+        The sender's session (boot) id: random and non-zero, new at each start.
         LCM Type: int64_t
         """
 
         self.age_us = 0
         """
-        the sender's session (boot) id: random, non-zero, new at each start
+        How old the command's data is when sent, us, measured on the sender's clock.
         LCM Type: int32_t
         """
 
         self.vx = 0.0
         """
-        how old the command's data is when sent, microseconds (sender's clock)
+        Forward speed, mm/s.
         LCM Type: double
         """
 
         self.vy = 0.0
         """
-        forward speed, mm/s
+        Sideways speed, mm/s.
         LCM Type: double
         """
 
         self.vtheta = 0.0
         """
-        sideways speed, mm/s
+        Turn rate, deg/s.
         LCM Type: double
         """
 
         self.ttl_ms = 0
         """
-        turn rate, deg/s
+        Time to live, ms: the command is void ttl_ms - age_us after its receipt.
         LCM Type: int32_t
         """
 
