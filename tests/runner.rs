@@ -13,13 +13,7 @@ pub fn small_plan(out: &Path, via: Via, seed: u64) -> Plan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/kicking-2d.toml");
     let scenario = Scenario::load(&path).expect("the kicking scenario");
     let schemes = ["Ind", "NeASh-SrcHQ"]
-        .map(|name| {
-            scenario
-                .schemes
-                .iter()
-                .position(|s| s.name == name)
-                .unwrap_or_else(|| panic!("kicking-2d.toml has no scheme {name}"))
-        })
+        .map(|name| scenario.scheme_index(name).unwrap())
         .to_vec();
     Plan {
         scenario,

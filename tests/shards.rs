@@ -132,6 +132,20 @@ fn assert_same_run(whole: &Path, merged: &Path, reports: &[&str]) -> usize {
     a.len()
 }
 
+/// The whole run of `scenario` under `plan` in one process, and its merges of 1, 3 and 7
+/// shards.
+fn whole_and_merged(s: &Scratch, scenario: &str, plan: &[&str]) -> (PathBuf, [PathBuf; 3]) {
+    let whole = s.join("whole");
+    s.run_ok(&run_args(scenario, plan, whole.to_str().unwrap()));
+    let merged = [1, 3, 7].map(|n| {
+        let dirs = shards(s, scenario, plan, &format!("of{n}"), n);
+        let merged = s.join(&format!("merged-{n}"));
+        merge(s, &dirs, merged.to_str().unwrap());
+        merged
+    });
+    (whole, merged)
+}
+
 const REPORTS: [&str; 6] = [
     "episodes.csv",
     "curves.csv",
@@ -144,12 +158,8 @@ const REPORTS: [&str; 6] = [
 #[test]
 fn shards_1_3_and_7_merged_equal_the_one_process_run() {
     let s = Scratch::new();
-    let whole = s.join("whole");
-    s.run_ok(&run_args(KICKING, &SMALL, whole.to_str().unwrap()));
-    for n in [1, 3, 7] {
-        let dirs = shards(&s, KICKING, &SMALL, &format!("of{n}"), n);
-        let merged = s.join(&format!("merged-{n}"));
-        merge(&s, &dirs, merged.to_str().unwrap());
+    let (whole, merges) = whole_and_merged(&s, KICKING, &SMALL);
+    for merged in merges {
         // 6 reports, 14 run files, 14 policies.
         assert_eq!(assert_same_run(&whole, &merged, &REPORTS), 6 + 14 + 14);
         let text = std::fs::read_to_string(merged.join("summary.json")).unwrap();
@@ -180,12 +190,8 @@ fn an_ablation_s_shards_merge_into_its_variant_directories_and_tables() {
         "--quiet",
         "--jobs",
     ];
-    let whole = s.join("whole");
-    s.run_ok(&run_args(ABLATION, &plan, whole.to_str().unwrap()));
-    for n in [1, 3, 7] {
-        let dirs = shards(&s, ABLATION, &plan, &format!("of{n}"), n);
-        let merged = s.join(&format!("merged-{n}"));
-        merge(&s, &dirs, merged.to_str().unwrap());
+    let (whole, merges) = whole_and_merged(&s, ABLATION, &plan);
+    for merged in merges {
         let mut reports = REPORTS.to_vec();
         reports.extend(["ablation.md", "ablation.json"]);
         // 2 tables, and per variant 6 reports, 3 run files, 3 policies.

@@ -1,8 +1,8 @@
 //! FMU states: fmi2GetFMUstate/fmi2SetFMUstate and serialize/deserialize reproduce the same
 //! outputs bit for bit, for both FMUs together in a learning loop.
 
-use fmi2::Slave;
-use naodrl_integration::{fmu_loop, load_fmus, native_loop, trace, Value};
+use fmi2::{Fmu, Instance, Slave};
+use naodrl_integration::{fmu_loop, load_fmus, native_loop, trace, Loop, Value};
 
 /// Named parameter values of one slave.
 type Params = Vec<(&'static str, Value)>;
@@ -17,12 +17,18 @@ fn params() -> (Params, Params) {
     (c, p)
 }
 
+/// The CoSh loop through the FMUs, stepped `steps` times: learning has begun.
+fn warmed_loop(fmus: &(Fmu, Fmu), steps: usize) -> Loop<Instance<'_>, Instance<'_>> {
+    let (cp, pp) = params();
+    let mut lp = fmu_loop(fmus, &cp, &pp);
+    trace(&mut lp, steps);
+    lp
+}
+
 #[test]
 fn restored_fmu_state_replays_a_learning_loop_bit_for_bit() {
     let fmus = load_fmus();
-    let (cp, pp) = params();
-    let mut lp = fmu_loop(&fmus, &cp, &pp);
-    trace(&mut lp, 250);
+    let mut lp = warmed_loop(&fmus, 250);
     let cs = lp.controller.get_state().expect("controller state");
     let ps = lp.plant.get_state().expect("plant state");
     let steps = lp.steps;
@@ -48,9 +54,7 @@ fn restored_fmu_state_replays_a_learning_loop_bit_for_bit() {
 #[test]
 fn serialized_state_continues_identically_in_fresh_instances() {
     let fmus = load_fmus();
-    let (cp, pp) = params();
-    let mut lp = fmu_loop(&fmus, &cp, &pp);
-    trace(&mut lp, 250);
+    let mut lp = warmed_loop(&fmus, 250);
     let cbytes = lp.controller.save_state().expect("controller bytes");
     let pbytes = lp.plant.save_state().expect("plant bytes");
     let reference = trace(&mut lp, 300);
@@ -75,6 +79,7 @@ fn serialized_state_continues_identically_in_fresh_instances() {
     );
 
     // The bytes are the glue's, so the native models take them too.
+    let (cp, pp) = params();
     let mut native = native_loop(&cp, &pp);
     native
         .controller
@@ -111,9 +116,7 @@ fn corruptions(bytes: &[u8]) -> Vec<(Vec<u8>, &'static str)> {
 #[test]
 fn corrupt_serialized_state_is_refused_and_the_instance_keeps_going() {
     let fmus = load_fmus();
-    let (cp, pp) = params();
-    let mut lp = fmu_loop(&fmus, &cp, &pp);
-    trace(&mut lp, 20);
+    let mut lp = warmed_loop(&fmus, 20);
     let controller = lp.controller.save_state().expect("bytes");
     let plant = lp.plant.save_state().expect("bytes");
     for (slave, bytes) in [(&mut lp.controller, &controller), (&mut lp.plant, &plant)] {

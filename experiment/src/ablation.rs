@@ -258,29 +258,13 @@ mod tests {
     use super::*;
     use crate::scenario::Value;
 
-    const BASE: &str = r#"
-name = "k"
-task = "kicking"
-episodes = 10
-runs = 2
-[metric]
-name = "scored_goal_rate"
-better = "higher"
-threshold = 40.0
-window = 5
-[plant]
-model = "authors-2d"
-[[scheme]]
-name = "Ind"
-kind = "Ind"
-params = { dec = 15 }
-[[scheme]]
-name = "CoSh"
-kind = "CoSh"
-source = "kicking-hq"
-"#;
+    /// The shipped kicking scenario, the base of the tests' variants.
+    fn base() -> Scenario {
+        Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/kicking-2d.toml"))
+            .unwrap()
+    }
 
-    /// An ablation of BASE with one variant, written as `text`.
+    /// An ablation of the base with one variant, written as `text`.
     fn one_variant(text: &str) -> (Ablation, Variant) {
         let text = format!("base = \"k.toml\"\n[[variant]]\n{text}");
         let mut a: Ablation = toml::from_str(&text).unwrap();
@@ -291,12 +275,12 @@ source = "kicking-hq"
 
     #[test]
     fn a_variant_sets_plant_and_scheme_parameters_on_the_base() {
-        let base = Scenario::parse(BASE).unwrap();
+        let base = base();
         let (a, v) = one_variant(
             "name = \"bearing\"\nplant = { push_reference = \"bearing\" }\nparams = { alpha = 0.1 }",
         );
         let s = a.scenario(&base, &v).unwrap();
-        assert_eq!(s.name, "k / bearing");
+        assert_eq!(s.name, "kicking-2d / bearing");
         assert_eq!(
             s.plant["model"].get_ref(),
             &Value::Text("authors-2d".into())
@@ -308,7 +292,7 @@ source = "kicking-hq"
         for scheme in &s.schemes {
             assert_eq!(scheme.params["alpha"].get_ref(), &Value::Real(0.1));
         }
-        assert_eq!(s.schemes[0].params["dec"].get_ref(), &Value::Int(15));
+        assert_eq!(s.schemes[0].params["dec"].get_ref(), &Value::Real(15.0));
         // A typo in a variant is caught like one in a scenario, at its line in the ablation.
         let (a, bad) = one_variant("name = \"typo\"\n\nplant = { push_referense = \"bearing\" }");
         let e = format!("{:#}", a.scenario(&base, &bad).unwrap_err());
@@ -336,12 +320,7 @@ source = "kicking-hq"
         };
         let summary = Summary {
             scenario: "k".into(),
-            metric: crate::report::MetricSpec {
-                name: "m".into(),
-                better: crate::report::Better::Higher,
-                threshold: 40.0,
-                window: 200,
-            },
+            metric: crate::report::stats::tests::higher("m", 40.0, 200),
             episodes: 2000,
             runs: 25,
             schemes: vec![

@@ -249,25 +249,30 @@ impl Scenario {
         Ok(())
     }
 
-    /// The schemes `--schemes` selects (all when empty), in scenario order.
-    pub fn select(&self, names: &[String]) -> anyhow::Result<Vec<&SchemeSpec>> {
-        if names.is_empty() {
-            return Ok(self.schemes.iter().collect());
-        }
-        for n in names {
-            if !self.schemes.iter().any(|s| &s.name == n) {
+    /// The position of the scheme called `name`, or an error listing the names there are.
+    pub fn scheme_index(&self, name: &str) -> anyhow::Result<usize> {
+        match self.schemes.iter().position(|s| s.name == name) {
+            Some(k) => Ok(k),
+            None => {
                 let known: Vec<_> = self.schemes.iter().map(|s| s.name.as_str()).collect();
                 bail!(
-                    "no scheme \"{n}\" in {} (it has {})",
+                    "no scheme \"{name}\" in {} (it has {})",
                     self.name,
                     known.join(", ")
-                );
+                )
             }
+        }
+    }
+
+    /// The schemes `--schemes` selects (all when empty), in scenario order.
+    pub fn select(&self, names: &[String]) -> anyhow::Result<Vec<&SchemeSpec>> {
+        for n in names {
+            self.scheme_index(n)?;
         }
         Ok(self
             .schemes
             .iter()
-            .filter(|s| names.contains(&s.name))
+            .filter(|s| names.is_empty() || names.contains(&s.name))
             .collect())
     }
 }
@@ -319,25 +324,22 @@ params = { neash_rho = 25.0, dec = 29 }
         assert!(n >= 4);
     }
 
+    /// Each edit of GOOD is refused with an error that holds each of the texts given.
     #[test]
     fn a_bad_key_names_its_line() {
-        let bad = GOOD.replace("dec = 29", "decay = 29");
-        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
-        assert!(e.contains("line 17") && e.contains("\"decay\""), "{e}");
-        let bad = GOOD.replace("noise = 0.01", "noise = \"loud\"");
-        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
-        assert!(e.contains("line 12") && e.contains("noise"), "{e}");
-        let bad = GOOD.replace("runs = 2", "runs = 2\nrunz = 3");
-        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
-        assert!(e.contains("runz") && e.contains("line 6"), "{e}");
-        let bad = GOOD.replace("kind = \"NeASh\"", "kind = \"Fancy\"");
-        assert!(Scenario::parse(&bad).is_err());
-        let bad = GOOD.replace("dec = 29", "draws = 3");
-        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
-        assert!(e.contains("line 17") && e.contains("synchronized"), "{e}");
-        let bad = GOOD.replace("dec = 29", "draws = \"some\"");
-        let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
-        assert!(e.contains("line 17") && e.contains("authors"), "{e}");
+        let cases: [(&str, &str, &[&str]); 6] = [
+            ("dec = 29", "decay = 29", &["line 17", "\"decay\""]),
+            ("noise = 0.01", "noise = \"loud\"", &["line 12", "noise"]),
+            ("runs = 2", "runs = 2\nrunz = 3", &["line 6", "runz"]),
+            ("kind = \"NeASh\"", "kind = \"Fancy\"", &["Fancy"]),
+            ("dec = 29", "draws = 3", &["line 17", "synchronized"]),
+            ("dec = 29", "draws = \"some\"", &["line 17", "authors"]),
+        ];
+        for (from, to, wanted) in cases {
+            let bad = GOOD.replace(from, to);
+            let e = format!("{:#}", Scenario::parse(&bad).unwrap_err());
+            assert!(wanted.iter().all(|w| e.contains(w)), "{to}: {e}");
+        }
     }
 
     /// A scenario turns a realism switch off and sets the walk's substeps by their own keys;

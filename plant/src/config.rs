@@ -56,6 +56,13 @@ pub(crate) fn check_range(
     Ok(())
 }
 
+/// [`check_range`] for each `(field, value, min, max)`, in order; the first failure.
+pub(crate) fn check_ranges(checks: &[(&'static str, f64, f64, f64)]) -> Result<(), ConfigError> {
+    checks
+        .iter()
+        .try_for_each(|&(field, value, min, max)| check_range(field, value, min, max))
+}
+
 /// A task, by the one name the FMUs' `task`, the scenarios, the runner and robot-sim use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

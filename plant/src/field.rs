@@ -3,7 +3,7 @@
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_range, ConfigError};
+use crate::config::{check_ranges, ConfigError};
 
 /// Field and goal geometry; the origin is the field centre, x points at the opponent goal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -53,15 +53,17 @@ fn exit_along(half: f64, start: f64, dir: f64) -> f64 {
 
 impl FieldParams {
     pub(crate) fn validate(&self) -> Result<(), ConfigError> {
-        check_range("field.length", self.length, 1.0, 1e6)?;
-        check_range("field.width", self.width, 1.0, 1e6)?;
-        check_range(
-            "field.goal_half_width",
-            self.goal_half_width,
-            0.0,
-            self.width / 2.0,
-        )?;
-        Ok(())
+        let half_width = self.width / 2.0;
+        check_ranges(&[
+            ("field.length", self.length, 1.0, 1e6),
+            ("field.width", self.width, 1.0, 1e6),
+            (
+                "field.goal_half_width",
+                self.goal_half_width,
+                0.0,
+                half_width,
+            ),
+        ])
     }
 
     /// Whether `p` lies on the field (lines included).

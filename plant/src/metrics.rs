@@ -80,12 +80,6 @@ impl EndCause {
     }
 }
 
-impl std::fmt::Display for EndCause {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 /// The dribbling performance indices of the paper (section 4.2.2), in percent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DribblingIndices {

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_range, ConfigError};
+use crate::config::{check_range, check_ranges, ConfigError};
 
 /// The walk integrator: control period, substeps and the authors' speed noise.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -304,20 +304,21 @@ impl SoccerParams {
             )?;
             check_range("soccer.rate_limit", self.rate_limit[i], 0.0, 1e5)?;
         }
-        check_range("soccer.ball_decel", self.ball_decel, 1e-3, 1e6)?;
-        check_range("soccer.push_radius", self.push_radius, 0.0, 1e4)?;
-        check_range("soccer.push_speed_gain", self.push_speed_gain, 0.0, 1e4)?;
-        check_range("soccer.push_speed_noise", self.push_speed_noise, 0.0, 1e5)?;
-        check_range(
-            "soccer.push_heading_noise",
-            self.push_heading_noise,
-            0.0,
-            180.0,
-        )?;
-        check_range("soccer.noise", self.noise, 0.0, 10.0)?;
-        check_range("soccer.noise_clip", self.noise_clip, 0.0, 100.0)?;
-        check_range("soccer.perception_noise", self.perception_noise, 0.0, 1.0)?;
-        check_range("soccer.max_time", self.max_time, 0.0, 1e7)?;
-        Ok(())
+        check_ranges(&[
+            ("soccer.ball_decel", self.ball_decel, 1e-3, 1e6),
+            ("soccer.push_radius", self.push_radius, 0.0, 1e4),
+            ("soccer.push_speed_gain", self.push_speed_gain, 0.0, 1e4),
+            ("soccer.push_speed_noise", self.push_speed_noise, 0.0, 1e5),
+            (
+                "soccer.push_heading_noise",
+                self.push_heading_noise,
+                0.0,
+                180.0,
+            ),
+            ("soccer.noise", self.noise, 0.0, 10.0),
+            ("soccer.noise_clip", self.noise_clip, 0.0, 100.0),
+            ("soccer.perception_noise", self.perception_noise, 0.0, 1.0),
+            ("soccer.max_time", self.max_time, 0.0, 1e7),
+        ])
     }
 }

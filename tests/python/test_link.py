@@ -4,10 +4,12 @@ payload, `naodrl record` logs read by lcm.EventLog, and the loop under loss, jit
 
 Every test runs on its own loopback port (the Python session listens there first, the
 meeting point; the naodrl processes listen on ports of their own, connect to it and mesh by
-gossip), and kills what it started in a finally block. Keys: naodrl/robot/<id>/... and
+gossip), and its `link` kills what it started, pass or fail. Keys: naodrl/robot/<id>/... and
 naodrl/run/<id>/....
 """
 
+import contextlib
+import functools
 import glob
 import json
 import math
@@ -106,9 +108,9 @@ class Inbox:
         return None
 
 
-def start(args, stderr_path):
+def start(args, stderr_path, env=None):
     return subprocess.Popen(
-        [BIN, *args], stdout=subprocess.PIPE, stderr=open(stderr_path, "wb")
+        [BIN, *args], stdout=subprocess.PIPE, stderr=open(stderr_path, "wb"), env=env
     )
 
 
@@ -166,6 +168,49 @@ def scratch(tmp_path):
         d.mkdir(parents=True, exist_ok=True)
         return d
     return tmp_path
+
+
+class Link(contextlib.ExitStack):
+    """One test's private mesh: its loopback port and endpoint, and what the test opens on
+    it. Leaving it SIGKILLs the processes and closes the sessions, the latest first, however
+    the test ended."""
+
+    def __init__(self, tmp_path):
+        super().__init__()
+        self.tmp_path = tmp_path
+        self.port = free_port()
+        self.ep = f"tcp/127.0.0.1:{self.port}"
+        self.env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=self.ep)
+
+    @functools.cached_property
+    def dir(self):
+        """The scratch directory of the processes' files (made on first use)."""
+        return scratch(self.tmp_path)
+
+    def listen(self):
+        """The Python session listening on the endpoint: the meeting point."""
+        s = listening_session(self.port)
+        self.callback(s.close)
+        return s
+
+    def join(self):
+        """A Python session joining the mesh through the meeting point."""
+        s = joining_session(self.port)
+        self.callback(s.close)
+        return s
+
+    def start(self, args, err, env=None):
+        """`naodrl *args`, its stderr in the scratch file `err`."""
+        p = start(args, self.dir / err, env)
+        self.callback(stop, p, signal.SIGKILL)
+        return p
+
+
+@pytest.fixture
+def link(tmp_path):
+    """The test's Link, torn down after it."""
+    with Link(tmp_path) as mesh:
+        yield mesh
 
 
 # ---------------------------------------------------------------- LCM interop
@@ -263,313 +308,280 @@ def test_rust_decodes_what_python_encoded(naodrl_types, kind):
 
 
 def test_python_drives_the_bridge_and_hears_commands_twist_and_telemetry(
-    naodrl_types, tmp_path
+    naodrl_types, link
 ):
     """A Python robot publishes states; the bridge answers with the HQ source's commands
     (snapped and clamped), the same as CDR Twists, and telemetry; bad states are counted."""
     from rosbags.typesys import Stores, get_typestore
 
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"py{port}"
-    s = listening_session(port)
+    d, robot = link.dir, f"py{link.port}"
+    s = link.listen()
     cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
     twists = Inbox(s, f"ros/{robot}/cmd_vel")
     tele = Inbox(s, f"naodrl/run/{robot}/telemetry")
     token = s.liveliness().declare_token(f"naodrl/robot/{robot}/alive/robot")
+    link.callback(token.undeclare)
     stats = d / "bridge.json"
-    p = start(
-        ["robot", "--robot", robot, "--endpoint", f"tcp/127.0.0.1:{port}",
+    p = link.start(
+        ["robot", "--robot", robot, "--endpoint", link.ep,
          "--ros2-twist", f"ros/{robot}/cmd_vel", "--telemetry-decimation", "1",
          "--stats", str(stats), "--duration", "60"],
-        d / "bridge.err",
+        "bridge.err",
     )
-    try:
-        # Wait until the bridge's subscriber is live: resend the first state until answered.
-        seq = 0
-        first = None
-        for _ in range(200):
-            seq += 1
-            s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
-            first = cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx != 0.0, 0.05)
-            if first:
-                break
-        assert first, "the bridge never answered"
-        cases = [
-            (500.0, 12.0, -30.0, 1500.0),   # far branch
-            (50.0, 10.0, 20.0, 1500.0),     # near branch: vy = -18, vth = -20
-            (80.0, 0.0, -120.0, 900.0),     # near; phi clipped to -90 first: vy 81 -> 70, vth 90 -> 30
-            (3000.0, -45.0, 170.0, 4000.0),  # far; phi clipped to 90 first: vy -9 snaps to -10
-        ]
-        answers = []
-        for rho, gamma, phi, psi in cases:
-            seq += 1
-            before = len(cmds.snapshot())
-            s.put(f"naodrl/robot/{robot}/state",
-                  robot_state(T, seq, robot, rho, gamma, phi, psi).encode())
-            got = cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
-            assert got
-            c = T.walk_command_t.decode(cmds.snapshot()[before][1])
-            answers.append((c.vx, c.vy, c.vtheta))
-            assert c.ttl_ms == 600
-        assert answers == [hq_source(r, g, p_) for r, g, p_, _ in cases]
-        assert answers[2] == (120.0, 70.0, 30.0)
-
-        # Bad inputs: a duplicate, an older one, a NaN, an out-of-range, one the robot says is
-        # 5 s old, garbage.
-        n_before = len(cmds.snapshot())
-        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq, robot, 500, 0, 0, 1500).encode())
-        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq - 2, robot, 500, 0, 0, 1500).encode())
+    # Wait until the bridge's subscriber is live: resend the first state until answered.
+    seq = 0
+    first = None
+    for _ in range(200):
+        seq += 1
+        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+        first = cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx != 0.0, 0.05)
+        if first:
+            break
+    assert first, "the bridge never answered"
+    cases = [
+        (500.0, 12.0, -30.0, 1500.0),   # far branch
+        (50.0, 10.0, 20.0, 1500.0),     # near branch: vy = -18, vth = -20
+        (80.0, 0.0, -120.0, 900.0),     # near; phi clipped to -90 first: vy 81 -> 70, vth 90 -> 30
+        (3000.0, -45.0, 170.0, 4000.0),  # far; phi clipped to 90 first: vy -9 snaps to -10
+    ]
+    answers = []
+    for rho, gamma, phi, psi in cases:
+        seq += 1
+        before = len(cmds.snapshot())
         s.put(f"naodrl/robot/{robot}/state",
-              robot_state(T, seq + 1, robot, float("nan"), 0, 0, 1500).encode())
-        s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq + 2, robot, 500, 400, 0, 1500).encode())
-        s.put(f"naodrl/robot/{robot}/state",
-              robot_state(T, seq + 3, robot, 500, 0, 0, 1500, age_us=5_000_000).encode())
-        s.put(f"naodrl/robot/{robot}/state", b"\x00\x01garbage")
-        time.sleep(0.3)
-        # No answer to any of them (the watchdog is 0.8 s away).
-        assert len(cmds.snapshot()) == n_before
+              robot_state(T, seq, robot, rho, gamma, phi, psi).encode())
+        got = cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
+        assert got
+        c = T.walk_command_t.decode(cmds.snapshot()[before][1])
+        answers.append((c.vx, c.vy, c.vtheta))
+        assert c.ttl_ms == 600
+    assert answers == [hq_source(r, g, p_) for r, g, p_, _ in cases]
+    assert answers[2] == (120.0, 70.0, 30.0)
 
-        # The Twists: one per command, in SI units, as ROS 2 decodes them.
-        ts = get_typestore(Stores.ROS2_HUMBLE)
-        tw = [ts.deserialize_cdr(b, "geometry_msgs/msg/Twist") for _, b in twists.snapshot()]
-        want = [(vx / 1000.0, vy / 1000.0, math.radians(vth)) for vx, vy, vth in answers]
-        got_tw = [(t.linear.x, t.linear.y, t.angular.z) for t in tw]
-        assert all(
-            any(all(abs(a - b) < 1e-12 for a, b in zip(w, g)) for g in got_tw) for w in want
-        )
-        assert all(t.linear.z == 0.0 and t.angular.x == 0.0 for t in tw)
+    # Bad inputs: a duplicate, an older one, a NaN, an out-of-range, one the robot says is
+    # 5 s old, garbage.
+    n_before = len(cmds.snapshot())
+    s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq, robot, 500, 0, 0, 1500).encode())
+    s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq - 2, robot, 500, 0, 0, 1500).encode())
+    s.put(f"naodrl/robot/{robot}/state",
+          robot_state(T, seq + 1, robot, float("nan"), 0, 0, 1500).encode())
+    s.put(f"naodrl/robot/{robot}/state", robot_state(T, seq + 2, robot, 500, 400, 0, 1500).encode())
+    s.put(f"naodrl/robot/{robot}/state",
+          robot_state(T, seq + 3, robot, 500, 0, 0, 1500, age_us=5_000_000).encode())
+    s.put(f"naodrl/robot/{robot}/state", b"\x00\x01garbage")
+    time.sleep(0.3)
+    # No answer to any of them (the watchdog is 0.8 s away).
+    assert len(cmds.snapshot()) == n_before
 
-        # Telemetry: every accepted step (decimation 1), decodable with lcm-gen's class.
-        steps = [T.step_telemetry_t.decode(b) for _, b in tele.snapshot()]
-        by_state = {tuple(m.state): m for m in steps}
-        for (rho, gamma, phi, psi), a in zip(cases, answers):
-            m = by_state[(rho, gamma, phi, psi)]
-            assert tuple(m.action) == hq_source(rho, gamma, phi)
-            assert m.scheme == "SrcHQ" and m.n_reward == 3
-        # Presence: the bridge's liveliness token is visible.
-        replies = list(s.liveliness().get(f"naodrl/robot/{robot}/alive/bridge", timeout=5.0))
-        assert [str(r.ok.key_expr) for r in replies] == [f"naodrl/robot/{robot}/alive/bridge"]
-        assert stop(p) == 0
-        st = json.loads(stats.read_text())
-        b = st["bridge"]
-        assert (b["duplicates"], b["out_of_order"], b["invalid"], b["late"], b["malformed"]) == (
-            1, 1, 2, 1, 1)
-        assert b["clamped"] == 0  # the snapped actions lie inside the walk's limits
-        assert st["robot_presence"]["appeared"] >= 1
-        # The signal's last word is a zero command.
-        last = T.walk_command_t.decode(cmds.snapshot()[-1][1])
-        assert (last.vx, last.vy, last.vtheta) == (0.0, 0.0, 0.0)
-    finally:
-        stop(p, signal.SIGKILL)
-        token.undeclare()
-        s.close()
+    # The Twists: one per command, in SI units, as ROS 2 decodes them.
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    tw = [ts.deserialize_cdr(b, "geometry_msgs/msg/Twist") for _, b in twists.snapshot()]
+    want = [(vx / 1000.0, vy / 1000.0, math.radians(vth)) for vx, vy, vth in answers]
+    got_tw = [(t.linear.x, t.linear.y, t.angular.z) for t in tw]
+    assert all(
+        any(all(abs(a - b) < 1e-12 for a, b in zip(w, g)) for g in got_tw) for w in want
+    )
+    assert all(t.linear.z == 0.0 and t.angular.x == 0.0 for t in tw)
+
+    # Telemetry: every accepted step (decimation 1), decodable with lcm-gen's class.
+    steps = [T.step_telemetry_t.decode(b) for _, b in tele.snapshot()]
+    by_state = {tuple(m.state): m for m in steps}
+    for (rho, gamma, phi, psi), a in zip(cases, answers):
+        m = by_state[(rho, gamma, phi, psi)]
+        assert tuple(m.action) == hq_source(rho, gamma, phi)
+        assert m.scheme == "SrcHQ" and m.n_reward == 3
+    # Presence: the bridge's liveliness token is visible.
+    replies = list(s.liveliness().get(f"naodrl/robot/{robot}/alive/bridge", timeout=5.0))
+    assert [str(r.ok.key_expr) for r in replies] == [f"naodrl/robot/{robot}/alive/bridge"]
+    assert stop(p) == 0
+    st = json.loads(stats.read_text())
+    b = st["bridge"]
+    assert (b["duplicates"], b["out_of_order"], b["invalid"], b["late"], b["malformed"]) == (
+        1, 1, 2, 1, 1)
+    assert b["clamped"] == 0  # the snapped actions lie inside the walk's limits
+    assert st["robot_presence"]["appeared"] >= 1
+    # The signal's last word is a zero command.
+    last = T.walk_command_t.decode(cmds.snapshot()[-1][1])
+    assert (last.vx, last.vy, last.vtheta) == (0.0, 0.0, 0.0)
 
 
 def test_killing_the_robot_makes_the_bridge_command_zero_within_its_watchdog(
-    naodrl_types, tmp_path
+    naodrl_types, link
 ):
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"wd{port}"
-    ep = f"tcp/127.0.0.1:{port}"
-    s = listening_session(port)
+    d, robot = link.dir, f"wd{link.port}"
+    ep = link.ep
+    s = link.listen()
     cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
-    sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
-                 "--duration", "60"], d / "sim.err")
-    br = start(["robot", "--robot", robot, "--endpoint", ep, "--timeout", "0.6",
-                "--duration", "60"], d / "bridge.err")
-    try:
-        assert cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx > 0, 15), "no loop"
-        time.sleep(0.5)
-        sim.send_signal(signal.SIGKILL)
-        killed = time.monotonic()
-        sim.wait()
-        z = cmds.wait_for(
-            lambda t, b: t > killed and T.walk_command_t.decode(b).vx == 0.0, 5.0)
-        assert z, "no zero command after the robot died"
-        # Watchdog 0.6 s after the last state (<= 0.2 s before the kill), 0.4 s of slack.
-        assert z[0] - killed < 0.6 + 0.4, z[0] - killed
-        # ... and it said so.
-        time.sleep(0.2)
-        assert "no fresh state for 0.6 s" in (d / "bridge.err").read_text()
-    finally:
-        stop(sim, signal.SIGKILL)
-        stop(br, signal.SIGKILL)
-        s.close()
+    sim = link.start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
+                      "--duration", "60"], "sim.err")
+    link.start(["robot", "--robot", robot, "--endpoint", ep, "--timeout", "0.6",
+                "--duration", "60"], "bridge.err")
+    assert cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx > 0, 15), "no loop"
+    time.sleep(0.5)
+    sim.send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    sim.wait()
+    z = cmds.wait_for(
+        lambda t, b: t > killed and T.walk_command_t.decode(b).vx == 0.0, 5.0)
+    assert z, "no zero command after the robot died"
+    # Watchdog 0.6 s after the last state (<= 0.2 s before the kill), 0.4 s of slack.
+    assert z[0] - killed < 0.6 + 0.4, z[0] - killed
+    # ... and it said so.
+    time.sleep(0.2)
+    assert "no fresh state for 0.6 s" in (d / "bridge.err").read_text()
 
 
-def test_killing_the_bridge_stops_the_robot_within_its_timeout(naodrl_types, tmp_path):
+def test_killing_the_bridge_stops_the_robot_within_its_timeout(naodrl_types, link):
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"st{port}"
-    ep = f"tcp/127.0.0.1:{port}"
-    s = listening_session(port)
+    d, robot = link.dir, f"st{link.port}"
+    ep = link.ep
+    s = link.listen()
     states = Inbox(s, f"naodrl/robot/{robot}/state")
     stats = d / "sim.json"
-    sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
-                 "--timeout", "0.5", "--duration", "60", "--stats", str(stats)], d / "sim.err")
-    br = start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60"],
-               d / "bridge.err")
-    try:
-        walking = states.wait_for(
-            lambda t, b: T.robot_state_t.decode(b).velocity[0] > 50.0, 15)
-        assert walking, "the robot never walked"
-        br.send_signal(signal.SIGKILL)
-        killed = time.monotonic()
-        br.wait()
-        # Gate timeout 0.5 s, then the walk decelerates by at most its rate limit (40 mm/s
-        # per 0.2 s period: 3 periods from 120 mm/s), plus a period of phase and slack.
-        still = states.wait_for(
-            lambda t, b: t > killed
-            and list(T.robot_state_t.decode(b).velocity) == [0.0, 0.0, 0.0],
-            5.0,
-        )
-        assert still, "the robot kept walking"
-        assert still[0] - killed < 0.5 + 0.6 + 0.2 + 0.5, still[0] - killed
-        # Odometry stops changing from then on.
-        time.sleep(0.6)
-        later = [T.robot_state_t.decode(b) for t, b in states.snapshot() if t > still[0]]
-        assert len(later) >= 2
-        assert all(list(m.odometry) == list(later[0].odometry) for m in later)
-        assert stop(sim) == 0
-        st = json.loads(stats.read_text())
-        assert st["timeouts"] >= 3 and st["expired_applied"] == 0
-        assert st["bridge_presence"]["appeared"] >= 1
-    finally:
-        stop(sim, signal.SIGKILL)
-        stop(br, signal.SIGKILL)
-        s.close()
+    sim = link.start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
+                      "--timeout", "0.5", "--duration", "60", "--stats", str(stats)], "sim.err")
+    br = link.start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60"],
+                    "bridge.err")
+    walking = states.wait_for(
+        lambda t, b: T.robot_state_t.decode(b).velocity[0] > 50.0, 15)
+    assert walking, "the robot never walked"
+    br.send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    br.wait()
+    # Gate timeout 0.5 s, then the walk decelerates by at most its rate limit (40 mm/s
+    # per 0.2 s period: 3 periods from 120 mm/s), plus a period of phase and slack.
+    still = states.wait_for(
+        lambda t, b: t > killed
+        and list(T.robot_state_t.decode(b).velocity) == [0.0, 0.0, 0.0],
+        5.0,
+    )
+    assert still, "the robot kept walking"
+    assert still[0] - killed < 0.5 + 0.6 + 0.2 + 0.5, still[0] - killed
+    # Odometry stops changing from then on.
+    time.sleep(0.6)
+    later = [T.robot_state_t.decode(b) for t, b in states.snapshot() if t > still[0]]
+    assert len(later) >= 2
+    assert all(list(m.odometry) == list(later[0].odometry) for m in later)
+    assert stop(sim) == 0
+    st = json.loads(stats.read_text())
+    assert st["timeouts"] >= 3 and st["expired_applied"] == 0
+    assert st["bridge_presence"]["appeared"] >= 1
 
 
-def test_the_loop_runs_under_loss_and_jitter_and_never_applies_an_expired_command(tmp_path):
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"lj{port}"
-    ep = f"tcp/127.0.0.1:{port}"
-    stats = d / "sim.json"
-    s = listening_session(port)
-    sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--loss", "0.2",
-                 "--jitter", "0.05", "--duplicate", "0.05", "--reorder", "0.05",
-                 "--timeout", "0.2", "--episodes", "2", "--duration", "40",
-                 "--stats", str(stats)], d / "sim.err")
-    bstats = d / "bridge.json"
-    br = start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60",
-                "--stats", str(bstats)], d / "bridge.err")
-    try:
-        sim.wait(timeout=45)
-        assert sim.returncode == 0
-        assert stop(br) == 0
-        st = json.loads(stats.read_text())
-        assert st["stop"] == "done" and st["episodes"] == 2, st
-        assert st["expired_applied"] == 0
-        assert st["applied_commands"] > 0 and st["timeouts"] > 0
-        lost = st["impair_commands"]["lost"] + st["impair_states"]["lost"]
-        sent = st["impair_commands"]["pushed"] + st["impair_states"]["pushed"]
-        assert 0.1 < lost / sent < 0.3, (lost, sent)
-        b = json.loads(bstats.read_text())["bridge"]
-        assert b["duplicates"] + b["out_of_order"] > 0
-    finally:
-        stop(sim, signal.SIGKILL)
-        stop(br, signal.SIGKILL)
-        s.close()
+def two_episodes(link, robot, sim_args):
+    """robot-sim (with `sim_args`) plays two episodes against the bridge, and both end
+    cleanly: robot-sim's stats and the bridge's."""
+    stats, bstats = link.dir / "sim.json", link.dir / "bridge.json"
+    sim = link.start(["robot-sim", "--robot", robot, "--endpoint", link.ep, *sim_args,
+                      "--episodes", "2", "--duration", "40", "--stats", str(stats)], "sim.err")
+    br = link.start(["robot", "--robot", robot, "--endpoint", link.ep, "--duration", "60",
+                     "--stats", str(bstats)], "bridge.err")
+    sim.wait(timeout=45)
+    assert sim.returncode == 0
+    assert stop(br) == 0
+    st = json.loads(stats.read_text())
+    assert st["stop"] == "done" and st["episodes"] == 2, st
+    return st, json.loads(bstats.read_text())["bridge"]
+
+
+def test_the_loop_runs_under_loss_and_jitter_and_never_applies_an_expired_command(link):
+    link.listen()
+    st, b = two_episodes(link, f"lj{link.port}", [
+        "--loss", "0.2", "--jitter", "0.05", "--duplicate", "0.05", "--reorder", "0.05",
+        "--timeout", "0.2"])
+    assert st["expired_applied"] == 0
+    assert st["applied_commands"] > 0 and st["timeouts"] > 0
+    lost = st["impair_commands"]["lost"] + st["impair_states"]["lost"]
+    sent = st["impair_commands"]["pushed"] + st["impair_states"]["pushed"]
+    assert 0.1 < lost / sent < 0.3, (lost, sent)
+    assert b["duplicates"] + b["out_of_order"] > 0
 
 
 # ---------------------------------------------------------------- the recorder
 
 
-def test_record_writes_an_lcm_log_that_lcm_eventlog_reads(naodrl_types, tmp_path):
+def test_record_writes_an_lcm_log_that_lcm_eventlog_reads(naodrl_types, link):
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"rec{port}"
-    ep = f"tcp/127.0.0.1:{port}"
+    d, robot = link.dir, f"rec{link.port}"
+    ep = link.ep
     log = d / "run.lcmlog"
-    env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=ep)
-    rec = subprocess.Popen([BIN, "record", "--out", str(log), "--duration", "30"],
-                           stdout=subprocess.PIPE, stderr=open(d / "rec.err", "wb"), env=env)
-    sim = br = None
-    try:
-        time.sleep(1.0)  # the recorder listens first: it is the meeting point
-        sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--episodes", "2",
-                     "--duration", "25"], d / "sim.err")
-        br = start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "25",
-                    "--telemetry-decimation", "5"], d / "bridge.err")
-        sim.wait(timeout=30)
-        time.sleep(0.3)
-        assert stop(rec) == 0
-        n = int(rec.stdout.read().decode().split()[-1])
-        events = list(lcm.EventLog(str(log), "r"))
-        assert len(events) == n > 20
-        channels = {e.channel for e in events}
-        assert {f"naodrl/robot/{robot}/state", f"naodrl/robot/{robot}/cmd/walk",
-                f"naodrl/run/{robot}/telemetry"} <= channels
-        decoders = {"state": T.robot_state_t, "walk": T.walk_command_t,
-                    "telemetry": T.step_telemetry_t}
-        for e in events:
-            kind = e.channel.rsplit("/", 1)[-1]
-            if kind in decoders:
-                m = decoders[kind].decode(e.data)
-                if kind == "state":
-                    assert m.robot_id == robot
-        times = [e.timestamp for e in events]
-        assert times == sorted(times)
-    finally:
-        for p in (sim, br, rec):
-            if p is not None:
-                stop(p, signal.SIGKILL)
+    rec = link.start(["record", "--out", str(log), "--duration", "30"], "rec.err",
+                     env=link.env)
+    time.sleep(1.0)  # the recorder listens first: it is the meeting point
+    sim = link.start(["robot-sim", "--robot", robot, "--endpoint", ep, "--episodes", "2",
+                      "--duration", "25"], "sim.err")
+    link.start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "25",
+                "--telemetry-decimation", "5"], "bridge.err")
+    sim.wait(timeout=30)
+    time.sleep(0.3)
+    assert stop(rec) == 0
+    n = int(rec.stdout.read().decode().split()[-1])
+    events = list(lcm.EventLog(str(log), "r"))
+    assert len(events) == n > 20
+    channels = {e.channel for e in events}
+    assert {f"naodrl/robot/{robot}/state", f"naodrl/robot/{robot}/cmd/walk",
+            f"naodrl/run/{robot}/telemetry"} <= channels
+    decoders = {"state": T.robot_state_t, "walk": T.walk_command_t,
+                "telemetry": T.step_telemetry_t}
+    for e in events:
+        kind = e.channel.rsplit("/", 1)[-1]
+        if kind in decoders:
+            m = decoders[kind].decode(e.data)
+            if kind == "state":
+                assert m.robot_id == robot
+    times = [e.timestamp for e in events]
+    assert times == sorted(times)
 
 
 def test_runner_and_controller_fmu_telemetry_reach_a_python_subscriber(
-    naodrl_types, controller_fmu, tmp_path
+    naodrl_types, controller_fmu, link, tmp_path
 ):
     """`naodrl run --telemetry` and the controller FMU's `telemetry` parameter publish what
     an eclipse-zenoh client hears and lcm-gen's classes decode: one episode summary per
     episode, matching episodes.csv, and decimated step telemetry."""
     import csv
 
-    port = free_port()
-    session = listening_session(port)
-    try:
-        episodes = Inbox(session, "naodrl/run/*/episode")
-        steps = Inbox(session, "naodrl/run/*/telemetry")
-        env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
-        out = tmp_path / "run"
-        subprocess.run(
-            [BIN, "run", str(ROOT / "scenarios" / "kicking-2d.toml"), "--schemes", "NeASh-SrcHQ",
-             "--runs", "1", "--episodes", "20", "--telemetry", "--telemetry-decimation", "5",
-             "--quiet", "--out", str(out)],
-            env=env, check=True, timeout=120, capture_output=True,
-        )
-        deadline = time.monotonic() + 10
-        while len(episodes.snapshot()) < 20 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        got = [naodrl_types.episode_summary_t.decode(b) for _, b in episodes.snapshot()]
-        rows = list(csv.DictReader(open(out / "episodes.csv")))
-        assert [g.episode for g in got] == list(range(20))
-        assert all(g.scheme == "NeASh-SrcHQ" and g.run == "kicking-2d" for g in got)
-        assert [g.steps for g in got] == [int(r["steps"]) for r in rows]
-        assert [g.goal for g in got] == [r["goal"] == "true" for r in rows]
-        total = sum(int(r["steps"]) for r in rows)
-        tele = [naodrl_types.step_telemetry_t.decode(b) for _, b in steps.snapshot()]
-        # Every 5th communication step (one more per episode: the done step).
-        assert abs(len(tele) - (total + 20) / 5) <= 2, (len(tele), total)
-        assert all(t.n_state == 4 and t.n_action == 3 and t.n_reward == 3 for t in tele)
-        assert all(0.0 <= t.epsilon <= 1.0 for t in tele)
+    session = link.listen()
+    episodes = Inbox(session, "naodrl/run/*/episode")
+    steps = Inbox(session, "naodrl/run/*/telemetry")
+    out = tmp_path / "run"
+    subprocess.run(
+        [BIN, "run", str(ROOT / "scenarios" / "kicking-2d.toml"), "--schemes", "NeASh-SrcHQ",
+         "--runs", "1", "--episodes", "20", "--telemetry", "--telemetry-decimation", "5",
+         "--quiet", "--out", str(out)],
+        env=link.env, check=True, timeout=120, capture_output=True,
+    )
+    deadline = time.monotonic() + 10
+    while len(episodes.snapshot()) < 20 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    got = [naodrl_types.episode_summary_t.decode(b) for _, b in episodes.snapshot()]
+    rows = list(csv.DictReader(open(out / "episodes.csv")))
+    assert [g.episode for g in got] == list(range(20))
+    assert all(g.scheme == "NeASh-SrcHQ" and g.run == "kicking-2d" for g in got)
+    assert [g.steps for g in got] == [int(r["steps"]) for r in rows]
+    assert [g.goal for g in got] == [r["goal"] == "true" for r in rows]
+    total = sum(int(r["steps"]) for r in rows)
+    tele = [naodrl_types.step_telemetry_t.decode(b) for _, b in steps.snapshot()]
+    # Every 5th communication step (one more per episode: the done step).
+    assert abs(len(tele) - (total + 20) / 5) <= 2, (len(tele), total)
+    assert all(t.n_state == 4 and t.n_action == 3 and t.n_reward == 3 for t in tele)
+    assert all(0.0 <= t.epsilon <= 1.0 for t in tele)
 
-        # The controller FMU alone, telemetry on: every step published under its run id.
-        fmu_steps = Inbox(session, "naodrl/run/fmu-test/telemetry")
-        subprocess.run(
-            [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
-             "--set", "telemetry=true", "--set", "telemetry_decimation=1",
-             "--set", "run_id=fmu-test", "--out", str(tmp_path / "c.csv")],
-            env=env, check=True, timeout=60, capture_output=True,
-        )
-        deadline = time.monotonic() + 10
-        while len(fmu_steps.snapshot()) < 20 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        heard = [naodrl_types.step_telemetry_t.decode(b) for _, b in fmu_steps.snapshot()]
-        assert len(heard) == 20 and [h.step for h in heard] == list(range(20))
-    finally:
-        session.close()
+    # The controller FMU alone, telemetry on: every step published under its run id.
+    fmu_steps = Inbox(session, "naodrl/run/fmu-test/telemetry")
+    subprocess.run(
+        [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
+         "--set", "telemetry=true", "--set", "telemetry_decimation=1",
+         "--set", "run_id=fmu-test", "--out", str(tmp_path / "c.csv")],
+        env=link.env, check=True, timeout=60, capture_output=True,
+    )
+    deadline = time.monotonic() + 10
+    while len(fmu_steps.snapshot()) < 20 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    heard = [naodrl_types.step_telemetry_t.decode(b) for _, b in fmu_steps.snapshot()]
+    assert len(heard) == 20 and [h.step for h in heard] == list(range(20))
 
 
 # ---------------------------------------------------------------- restarts, clocks, the ball
@@ -580,288 +592,233 @@ def session_of(T, b):
 
 
 def test_either_side_restarted_under_loss_and_jitter_walks_again_within_a_watchdog_period(
-    naodrl_types, tmp_path
+    naodrl_types, link
 ):
     """Kill and restart the robot three times, then the bridge three times, under 10 % loss
     and 30 ms jitter: each new side is let in at once (its session id is new, its seq starts
     again at 1) and the robot walks within one watchdog period (0.8 s) of the new side's
     first message."""
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"rs{port}"
-    ep = f"tcp/127.0.0.1:{port}"
-    s = listening_session(port)
+    d, robot = link.dir, f"rs{link.port}"
+    ep = link.ep
+    s = link.listen()
     states = Inbox(s, f"naodrl/robot/{robot}/state")
     cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
     watchdog = 0.8
 
     def sim(k):
-        return start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
-                      "--loss", "0.1", "--jitter", "0.03", "--seed", str(k),
-                      "--duration", "120"], d / f"sim{k}.err")
+        return link.start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
+                           "--loss", "0.1", "--jitter", "0.03", "--seed", str(k),
+                           "--duration", "120"], f"sim{k}.err")
 
     def bridge(k):
-        return start(["robot", "--robot", robot, "--endpoint", ep, "--timeout", str(watchdog),
-                      "--duration", "120", "--stats", str(d / f"bridge{k}.json")],
-                     d / f"bridge{k}.err")
+        return link.start(["robot", "--robot", robot, "--endpoint", ep, "--timeout", str(watchdog),
+                           "--duration", "120", "--stats", str(d / f"bridge{k}.json")],
+                          f"bridge{k}.err")
 
     def walking_after(t0, pred=lambda m: True, timeout=10.0):
         return states.wait_for(
             lambda t, b: t > t0 and pred(T.robot_state_t.decode(b))
             and T.robot_state_t.decode(b).velocity[0] > 0.0, timeout)
 
-    procs = []
-    try:
-        robot_proc = sim(0)
-        br = bridge(0)
-        procs += [robot_proc, br]
-        assert walking_after(0.0, timeout=20), "the loop never walked"
-        delays = []
-        # The robot restarts: a new session, seq 1 again.
-        for k in range(1, 4):
-            robot_proc.send_signal(signal.SIGKILL)
-            robot_proc.wait()
-            killed = time.monotonic()
-            seen = {session_of(T, b) for t, b in states.snapshot()}
-            robot_proc = sim(k)
-            procs.append(robot_proc)
-            first = states.wait_for(lambda t, b: t > killed and session_of(T, b) not in seen, 15)
-            assert first, f"restart {k}: no state from the new robot"
-            sid = session_of(T, first[1])
-            walk = walking_after(first[0], lambda m: m.session == sid)
-            assert walk, f"restart {k}: the new robot never walked"
-            delays.append(("robot", walk[0] - first[0]))
-        # The bridge restarts: the robot stops by itself, then the new bridge is let in.
-        for k in range(1, 4):
-            br.send_signal(signal.SIGKILL)
-            br.wait()
-            killed = time.monotonic()
-            stopped = states.wait_for(
-                lambda t, b: t > killed and T.robot_state_t.decode(b).velocity[0] == 0.0, 10)
-            assert stopped, f"bridge restart {k}: the robot did not stop"
-            old_sessions = {T.walk_command_t.decode(b).session for t, b in cmds.snapshot()}
-            br = bridge(10 + k)
-            procs.append(br)
-            first = cmds.wait_for(
-                lambda t, b: t > stopped[0]
-                and T.walk_command_t.decode(b).session not in old_sessions, 15)
-            assert first, f"bridge restart {k}: no command from the new bridge"
-            walk = walking_after(first[0])
-            assert walk, f"bridge restart {k}: the robot never walked again"
-            delays.append(("bridge", walk[0] - first[0]))
-        print("restart -> walking (s):", [(w, round(x, 3)) for w, x in delays])
-        # The state that shows the walk is sent one control period (0.2 s) after the
-        # command that started it; a period of slack for scheduling.
-        assert all(x < watchdog + 0.2 for _, x in delays), delays
-        assert stop(br) == 0
-        b = json.loads((d / "bridge13.json").read_text())["bridge"]
-        assert b["accepted"] > 0
-    finally:
-        for p in procs:
-            stop(p, signal.SIGKILL)
-        s.close()
+    robot_proc = sim(0)
+    br = bridge(0)
+    assert walking_after(0.0, timeout=20), "the loop never walked"
+    delays = []
+    # The robot restarts: a new session, seq 1 again.
+    for k in range(1, 4):
+        robot_proc.send_signal(signal.SIGKILL)
+        robot_proc.wait()
+        killed = time.monotonic()
+        seen = {session_of(T, b) for t, b in states.snapshot()}
+        robot_proc = sim(k)
+        first = states.wait_for(lambda t, b: t > killed and session_of(T, b) not in seen, 15)
+        assert first, f"restart {k}: no state from the new robot"
+        sid = session_of(T, first[1])
+        walk = walking_after(first[0], lambda m: m.session == sid)
+        assert walk, f"restart {k}: the new robot never walked"
+        delays.append(("robot", walk[0] - first[0]))
+    # The bridge restarts: the robot stops by itself, then the new bridge is let in.
+    for k in range(1, 4):
+        br.send_signal(signal.SIGKILL)
+        br.wait()
+        killed = time.monotonic()
+        stopped = states.wait_for(
+            lambda t, b: t > killed and T.robot_state_t.decode(b).velocity[0] == 0.0, 10)
+        assert stopped, f"bridge restart {k}: the robot did not stop"
+        old_sessions = {T.walk_command_t.decode(b).session for t, b in cmds.snapshot()}
+        br = bridge(10 + k)
+        first = cmds.wait_for(
+            lambda t, b: t > stopped[0]
+            and T.walk_command_t.decode(b).session not in old_sessions, 15)
+        assert first, f"bridge restart {k}: no command from the new bridge"
+        walk = walking_after(first[0])
+        assert walk, f"bridge restart {k}: the robot never walked again"
+        delays.append(("bridge", walk[0] - first[0]))
+    print("restart -> walking (s):", [(w, round(x, 3)) for w, x in delays])
+    # The state that shows the walk is sent one control period (0.2 s) after the
+    # command that started it; a period of slack for scheduling.
+    assert all(x < watchdog + 0.2 for _, x in delays), delays
+    assert stop(br) == 0
+    b = json.loads((d / "bridge13.json").read_text())["bridge"]
+    assert b["accepted"] > 0
 
 
 @pytest.mark.parametrize("skew", [10.0, -10.0])
-def test_the_link_works_with_the_robots_clock_ten_seconds_off(naodrl_types, tmp_path, skew):
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"sk{port}"
-    ep = f"tcp/127.0.0.1:{port}"
-    s = listening_session(port)
-    states = Inbox(s, f"naodrl/robot/{robot}/state")
-    stats, bstats = d / "sim.json", d / "bridge.json"
-    sim = start(["robot-sim", "--robot", robot, "--endpoint", ep, "--clock-skew", str(skew),
-                 "--episodes", "2", "--duration", "40", "--stats", str(stats)], d / "sim.err")
-    br = start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60",
-                "--stats", str(bstats)], d / "bridge.err")
-    try:
-        sim.wait(timeout=45)
-        assert sim.returncode == 0
-        assert stop(br) == 0
-        st = json.loads(stats.read_text())
-        assert st["stop"] == "done" and st["episodes"] == 2, st
-        assert st["gate"]["expired_on_arrival"] == 0 and st["expired_applied"] == 0
-        assert st["applied_commands"] > 50
-        b = json.loads(bstats.read_text())["bridge"]
-        assert b["late"] == 0 and b["accepted"] > 50
-        # The states really carried the skewed clock.
-        t, raw = states.snapshot()[-1]
-        off = naodrl_types.robot_state_t.decode(raw).utime - now_us()
-        assert abs(off / 1e6 - skew) < 2.0, off
-    finally:
-        stop(sim, signal.SIGKILL)
-        stop(br, signal.SIGKILL)
-        s.close()
+def test_the_link_works_with_the_robots_clock_ten_seconds_off(naodrl_types, link, skew):
+    robot = f"sk{link.port}"
+    states = Inbox(link.listen(), f"naodrl/robot/{robot}/state")
+    st, b = two_episodes(link, robot, ["--clock-skew", str(skew)])
+    assert st["gate"]["expired_on_arrival"] == 0 and st["expired_applied"] == 0
+    assert st["applied_commands"] > 50
+    assert b["late"] == 0 and b["accepted"] > 50
+    # The states really carried the skewed clock.
+    t, raw = states.snapshot()[-1]
+    off = naodrl_types.robot_state_t.decode(raw).utime - now_us()
+    assert abs(off / 1e6 - skew) < 2.0, off
 
 
 def test_without_the_ball_the_bridge_turns_to_search_counts_and_does_not_learn(
-    naodrl_types, tmp_path
+    naodrl_types, link
 ):
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"bl{port}"
-    s = listening_session(port)
+    d, robot = link.dir, f"bl{link.port}"
+    s = link.listen()
     cmds = Inbox(s, f"naodrl/robot/{robot}/cmd/walk")
     stats = d / "bridge.json"
-    p = start(["robot", "--robot", robot, "--endpoint", f"tcp/127.0.0.1:{port}", "--learn",
-               "--search-turn", "20", "--stats", str(stats), "--duration", "60"],
-              d / "bridge.err")
+    p = link.start(["robot", "--robot", robot, "--endpoint", link.ep, "--learn",
+                    "--search-turn", "20", "--stats", str(stats), "--duration", "60"],
+                   "bridge.err")
     key = f"naodrl/robot/{robot}/state"
-    try:
-        seq = 0
-        for _ in range(200):
-            seq += 1
-            s.put(key, robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
-            if cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx != 0.0, 0.05):
-                break
-        else:
-            pytest.fail("the bridge never answered")
-        answers = []
-        for k in range(5):
-            seq += 1
-            before = len(cmds.snapshot())
-            # Not seen: the observation is stale (NaN here), the safe command answers.
-            s.put(key, robot_state(T, seq, robot, float("nan"), 0, 0, 0, seen=False).encode())
-            assert cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
-            c = T.walk_command_t.decode(cmds.snapshot()[before][1])
-            answers.append((c.vx, c.vy, c.vtheta))
-        assert answers == [(0.0, 0.0, 20.0)] * 5
-        # Seen again: the policy answers.
+    seq = 0
+    for _ in range(200):
+        seq += 1
+        s.put(key, robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+        if cmds.wait_for(lambda t, b: T.walk_command_t.decode(b).vx != 0.0, 0.05):
+            break
+    else:
+        pytest.fail("the bridge never answered")
+    answers = []
+    for k in range(5):
         seq += 1
         before = len(cmds.snapshot())
-        s.put(key, robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+        # Not seen: the observation is stale (NaN here), the safe command answers.
+        s.put(key, robot_state(T, seq, robot, float("nan"), 0, 0, 0, seen=False).encode())
         assert cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
-        assert T.walk_command_t.decode(cmds.snapshot()[before][1]).vx > 0.0
-        assert stop(p) == 0
-        st = json.loads(stats.read_text())
-        assert st["bridge"]["ball_lost"] == 5
-        assert st["bridge"]["invalid"] == 0
-        # The controller saw only the states with the ball in sight, and no update bridged
-        # the five it did not act on.
-        assert st["policy"]["steps"] == st["bridge"]["accepted"] - 5 > 0
-        assert st["policy"]["interruptions"] == 1
-    finally:
-        stop(p, signal.SIGKILL)
-        s.close()
+        c = T.walk_command_t.decode(cmds.snapshot()[before][1])
+        answers.append((c.vx, c.vy, c.vtheta))
+    assert answers == [(0.0, 0.0, 20.0)] * 5
+    # Seen again: the policy answers.
+    seq += 1
+    before = len(cmds.snapshot())
+    s.put(key, robot_state(T, seq, robot, 500, 12, -30, 1500).encode())
+    assert cmds.wait_for(lambda t, b, n=before: len(cmds.snapshot()) > n, 5.0)
+    assert T.walk_command_t.decode(cmds.snapshot()[before][1]).vx > 0.0
+    assert stop(p) == 0
+    st = json.loads(stats.read_text())
+    assert st["bridge"]["ball_lost"] == 5
+    assert st["bridge"]["invalid"] == 0
+    # The controller saw only the states with the ball in sight, and no update bridged
+    # the five it did not act on.
+    assert st["policy"]["steps"] == st["bridge"]["accepted"] - 5 > 0
+    assert st["policy"]["interruptions"] == 1
 
 
 # ---------------------------------------------------------------- telemetry and the mesh
 
 
-def test_a_stalled_subscriber_does_not_stall_the_run(naodrl_types, tmp_path):
+def test_a_stalled_subscriber_does_not_stall_the_run(naodrl_types, link, tmp_path):
     """A subscriber whose callback never returns: the run's telemetry (every step, and the
     episode summaries) must not slow it down by more than noise."""
-    port = free_port()
-    env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
     args = [BIN, "run", str(ROOT / "scenarios" / "kicking-2d.toml"), "--schemes", "Ind",
             "--runs", "1", "--episodes", "1500", "--telemetry", "--telemetry-decimation", "1",
             "--quiet"]
 
     def timed(out):
         t0 = time.monotonic()
-        subprocess.run([*args, "--out", str(out)], env=env, check=True, timeout=300,
+        subprocess.run([*args, "--out", str(out)], env=link.env, check=True, timeout=300,
                        capture_output=True)
         return time.monotonic() - t0
 
-    session = listening_session(port)
+    session = link.listen()
     release = threading.Event()
+    link.callback(release.set)  # on the way out, before the session closes on the callback
     stalled = []
 
     def stall(sample):
         stalled.append(1)
         release.wait(120)
 
-    try:
-        free = Inbox(session, "naodrl/run/**")
-        baseline = timed(tmp_path / "a")
-        assert len(free.snapshot()) > 1000
-        free.sub.undeclare()
-        sub = session.declare_subscriber("naodrl/run/**", stall)
-        t = timed(tmp_path / "b")
-        print(f"run with a free subscriber {baseline:.2f} s, with a stalled one {t:.2f} s")
-        assert stalled, "the stalled subscriber heard nothing"
-        assert t < 2.0 * baseline + 3.0, (baseline, t)
-        release.set()
-        sub.undeclare()
-    finally:
-        release.set()
-        session.close()
+    free = Inbox(session, "naodrl/run/**")
+    baseline = timed(tmp_path / "a")
+    assert len(free.snapshot()) > 1000
+    free.sub.undeclare()
+    sub = session.declare_subscriber("naodrl/run/**", stall)
+    t = timed(tmp_path / "b")
+    print(f"run with a free subscriber {baseline:.2f} s, with a stalled one {t:.2f} s")
+    assert stalled, "the stalled subscriber heard nothing"
+    assert t < 2.0 * baseline + 3.0, (baseline, t)
+    release.set()
+    sub.undeclare()
 
 
-def test_the_others_stay_connected_when_the_first_process_leaves(naodrl_types, tmp_path):
+def test_the_others_stay_connected_when_the_first_process_leaves(naodrl_types, link):
     """`naodrl record` starts first and holds the meeting point; robot-sim and the bridge
     join it. SIGKILL the recorder: the robot keeps walking on the bridge's commands."""
     T = naodrl_types
-    port, d = free_port(), scratch(tmp_path)
-    robot = f"fl{port}"
-    ep = f"tcp/127.0.0.1:{port}"
-    env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=ep)
-    rec = subprocess.Popen([BIN, "record", "--out", str(d / "x.lcmlog"), "--duration", "60"],
-                           stdout=subprocess.PIPE, stderr=open(d / "rec.err", "wb"), env=env)
-    procs = [rec]
-    obs = None
-    try:
-        time.sleep(1.0)
-        procs.append(start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
-                            "--duration", "60", "--stats", str(d / "sim.json")],
-                           d / "sim.err"))
-        procs.append(start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60"],
-                           d / "bridge.err"))
-        obs = joining_session(port)
-        states = Inbox(obs, f"naodrl/robot/{robot}/state")
-        cmds = Inbox(obs, f"naodrl/robot/{robot}/cmd/walk")
-        assert states.wait_for(lambda t, b: T.robot_state_t.decode(b).velocity[0] > 50, 20)
-        time.sleep(1.0)
-        rec.send_signal(signal.SIGKILL)
-        rec.wait()
-        killed = time.monotonic()
-        # Well past the lease (1 s) and the gate's timeout (0.5 s): still walking.
-        time.sleep(3.0)
-        late = [T.robot_state_t.decode(b) for t, b in states.snapshot() if t > killed + 2.0]
-        assert len(late) >= 3, "the robot's states no longer arrive"
-        assert all(m.velocity[0] > 0 for m in late), [m.velocity for m in late]
-        assert any(t > killed + 2.0 for t, b in cmds.snapshot()), "no commands after the kill"
-        assert "went away" not in (d / "sim.err").read_text()
-    finally:
-        for p in procs:
-            stop(p, signal.SIGKILL)
-        if obs is not None:
-            obs.close()
+    d, robot = link.dir, f"fl{link.port}"
+    ep = link.ep
+    rec = link.start(["record", "--out", str(d / "x.lcmlog"), "--duration", "60"],
+                     "rec.err", env=link.env)
+    time.sleep(1.0)
+    link.start(["robot-sim", "--robot", robot, "--endpoint", ep, "--realtime",
+                "--duration", "60", "--stats", str(d / "sim.json")], "sim.err")
+    link.start(["robot", "--robot", robot, "--endpoint", ep, "--duration", "60"], "bridge.err")
+    obs = link.join()
+    states = Inbox(obs, f"naodrl/robot/{robot}/state")
+    cmds = Inbox(obs, f"naodrl/robot/{robot}/cmd/walk")
+    assert states.wait_for(lambda t, b: T.robot_state_t.decode(b).velocity[0] > 50, 20)
+    time.sleep(1.0)
+    rec.send_signal(signal.SIGKILL)
+    rec.wait()
+    killed = time.monotonic()
+    # Well past the lease (1 s) and the gate's timeout (0.5 s): still walking.
+    time.sleep(3.0)
+    late = [T.robot_state_t.decode(b) for t, b in states.snapshot() if t > killed + 2.0]
+    assert len(late) >= 3, "the robot's states no longer arrive"
+    assert all(m.velocity[0] > 0 for m in late), [m.velocity for m in late]
+    assert any(t > killed + 2.0 for t, b in cmds.snapshot()), "no commands after the kill"
+    assert "went away" not in (d / "sim.err").read_text()
 
 
 def test_the_controller_fmu_publishes_what_it_knows_of_each_episode(
-    naodrl_types, controller_fmu, tmp_path
+    naodrl_types, controller_fmu, link, tmp_path
 ):
     """The FMU alone with an input CSV that ends an episode twice: one controller_episode_t
     each, with its steps and return counted, and no goal or end cause made up."""
     T = naodrl_types
-    port = free_port()
-    session = listening_session(port)
-    try:
-        inbox = Inbox(session, "naodrl/run/fmu-ep/controller")
-        csv_path = tmp_path / "in.csv"
-        rows = ["time,rho,gamma,phi,psi,reward_x,reward_y,reward_theta,done"]
-        for k in range(20):
-            done = "1" if k in (6, 15) else "0"
-            rows.append(f"{k * 0.2:.1f},800,10,-20,1500,-1,-2,-3,{done}")
-        csv_path.write_text("\n".join(rows) + "\n")
-        env = dict(os.environ, NAODRL_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
-        subprocess.run(
-            [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
-             "--input", str(csv_path), "--set", "telemetry=true", "--set", "run_id=fmu-ep",
-             "--out", str(tmp_path / "c.csv")],
-            env=env, check=True, timeout=60, capture_output=True,
-        )
-        deadline = time.monotonic() + 10
-        while len(inbox.snapshot()) < 2 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        got = [T.controller_episode_t.decode(b) for _, b in inbox.snapshot()]
-        assert [g.episode for g in got] == [0, 1]
-        assert [g.steps for g in got] == [7, 9]
-        assert [g.ret for g in got] == [-14.0, -18.0]
-        assert all(g.run == "fmu-ep" and g.scheme == "Ind" for g in got)
-        assert got[0].epsilon == 1.0 and got[1].epsilon < 1.0
-        assert got[1].updates > got[0].updates > 0 and got[1].rejected == 0
-        assert not hasattr(got[0], "goal") and not hasattr(got[0], "end_cause")
-    finally:
-        session.close()
+    session = link.listen()
+    inbox = Inbox(session, "naodrl/run/fmu-ep/controller")
+    csv_path = tmp_path / "in.csv"
+    rows = ["time,rho,gamma,phi,psi,reward_x,reward_y,reward_theta,done"]
+    for k in range(20):
+        done = "1" if k in (6, 15) else "0"
+        rows.append(f"{k * 0.2:.1f},800,10,-20,1500,-1,-2,-3,{done}")
+    csv_path.write_text("\n".join(rows) + "\n")
+    subprocess.run(
+        [BIN, "simulate", controller_fmu, "--stop-time", "4", "--step-size", "0.2",
+         "--input", str(csv_path), "--set", "telemetry=true", "--set", "run_id=fmu-ep",
+         "--out", str(tmp_path / "c.csv")],
+        env=link.env, check=True, timeout=60, capture_output=True,
+    )
+    deadline = time.monotonic() + 10
+    while len(inbox.snapshot()) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    got = [T.controller_episode_t.decode(b) for _, b in inbox.snapshot()]
+    assert [g.episode for g in got] == [0, 1]
+    assert [g.steps for g in got] == [7, 9]
+    assert [g.ret for g in got] == [-14.0, -18.0]
+    assert all(g.run == "fmu-ep" and g.scheme == "Ind" for g in got)
+    assert got[0].epsilon == 1.0 and got[1].epsilon < 1.0
+    assert got[1].updates > got[0].updates > 0 and got[1].rejected == 0
+    assert not hasattr(got[0], "goal") and not hasattr(got[0], "end_cause")

@@ -159,8 +159,9 @@ def rate(goals, n):
 # ---------------------------------------------------------------- pieces
 
 
-def test_the_committed_lcm_classes_are_lcm_gens_output(tmp_path):
-    """The agent's lcmgen/ is lcm-gen's output for the link's .lcm files, unedited."""
+def test_the_agents_lcm_classes_are_lcm_gens_output_for_the_current_types(tmp_path):
+    """The agent's lcmgen/naodrl/ (written by tools/naoqi-agent/gen-lcm at setup) is lcm-gen's
+    output for the link's .lcm files as they are now, unedited."""
     lcm_gen = str(Path(sys.executable).parent / "lcm-gen")
     files = [str(ROOT / "controller" / "link" / "lcm" / f)
              for f in ("robot_state_t.lcm", "walk_command_t.lcm")]
@@ -449,11 +450,14 @@ def test_a_ball_from_zenoh_is_seen_then_ages_out(naodrl_bin, plant_fmu, scratch)
     finally:
         sub.undeclare()
         rig.close()
-    seen = [m for t, m in got if m.ball_seen]
+    seen = [(t, m) for t, m in got if m.ball_seen]
     assert len(seen) >= 8, len(got)
-    for m in seen[2:]:
+    for t, m in seen[2:]:
         assert abs(m.rho - 1000.0) < 1.0 and abs(m.gamma) < 0.1, (m.rho, m.gamma)
-        assert 0 <= m.age_us < 100_000
+        # While balls come every 50 ms the observation is fresh; after the last one it ages
+        # until --ball-max-age (0.4 s) and no further.
+        fresh = 100_000 if t < t_last - 0.1 else 400_000
+        assert 0 <= m.age_us < fresh, (t - t_last, m.age_us)
     late = [m for t, m in got if t > t_last + 0.4 + 0.25]
     assert late and not any(m.ball_seen for m in late)
     a = json.loads((scratch / "agent.json").read_text())

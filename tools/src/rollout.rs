@@ -353,8 +353,8 @@ pub struct RolloutArgs {
 /// `naodrl rollout`: every start, one episode each, written to `trajectories.csv` and
 /// `episodes.csv` in `--out`.
 pub fn rollout(args: &RolloutArgs) -> anyhow::Result<()> {
-    let model = KickModel::from_name(&args.model)
-        .with_context(|| format!("--model {}: eq2 or authors-2d", args.model))?;
+    let model =
+        fmi2::items::parse(&KickModel::ALL, "--model", &args.model).map_err(anyhow::Error::msg)?;
     if let Some(n) = args.noise.filter(|n| !(n.is_finite() && *n >= 0.0)) {
         bail!("--noise {n}: a NOISE level is finite and not negative");
     }

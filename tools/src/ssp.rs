@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use drl_controller::ControllerModel;
-use fmi2::{Causality, Model, Start, VarType, Variable};
+use fmi2::{xml_escape, Causality, Model, Start, VarType, Variable};
 use plant_fmu::PlantModel;
 use zip::write::SimpleFileOptions;
 
@@ -53,14 +53,7 @@ pub const PLANT: &str = "plant";
 pub fn export_ssp(scenario: &Path, scheme: Option<&str>, out: &Path) -> anyhow::Result<()> {
     let scenario = Scenario::load(scenario)?;
     let index = match scheme {
-        Some(name) => {
-            let chosen = scenario.select(&[name.to_owned()])?;
-            scenario
-                .schemes
-                .iter()
-                .position(|s| s.name == chosen[0].name)
-                .context("a selected scheme is in the scenario")?
-        }
+        Some(name) => scenario.scheme_index(name)?,
         None => 0,
     };
     let ssd = system_structure(&scenario, index)?;
@@ -187,12 +180,12 @@ pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<St
          xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
          xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
          version=\"1.0\" name=\"{}\" generationTool=\"naodrl\">",
-        escape(&format!("{} {}", scenario.name, spec.name))
+        xml_escape(&format!("{} {}", scenario.name, spec.name))
     );
     let _ = writeln!(
         x,
         "  <ssd:System name=\"{}\">",
-        escape(&fmi2::items::name(&scenario.task))
+        xml_escape(&fmi2::items::name(&scenario.task))
     );
     x.push_str("    <ssd:Elements>\n");
     for c in &components {
@@ -233,9 +226,9 @@ pub fn system_structure(scenario: &Scenario, scheme: usize) -> anyhow::Result<St
                 "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" \
                  endElement=\"{}\" endConnector=\"{}\"/>",
                 from.name,
-                escape(&output.name),
+                xml_escape(&output.name),
                 to.name,
-                escape(&input.name)
+                xml_escape(&input.name)
             );
         }
     }
@@ -262,7 +255,7 @@ fn component_xml(x: &mut String, c: &Component) -> anyhow::Result<()> {
         let _ = writeln!(
             x,
             "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>",
-            escape(&v.name),
+            xml_escape(&v.name),
             v.var_type.name()
         );
     }
@@ -286,18 +279,19 @@ fn component_xml(x: &mut String, c: &Component) -> anyhow::Result<()> {
             let _ = writeln!(
                 x,
                 "                  <ssv:Parameter name=\"{}\"><ssv:Enumeration value=\"{}\"/></ssv:Parameter>",
-                escape(name),
-                escape(item)
+                xml_escape(name),
+                xml_escape(item)
             );
             continue;
         }
-        let _ =
-            writeln!(
+        let _ = writeln!(
             x,
             "                  <ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"/></ssv:Parameter>",
-            escape(name),
+            xml_escape(name),
             var.var_type.name(),
-            escape(&typed_value(var.var_type, value).with_context(|| format!("{} {name}", c.name))?)
+            xml_escape(
+                &typed_value(var.var_type, value).with_context(|| format!("{} {name}", c.name))?
+            )
         );
     }
     x.push_str("                </ssv:Parameters>\n              </ssv:ParameterSet>\n");
@@ -320,22 +314,6 @@ fn typed_value(ty: VarType, value: &Value) -> anyhow::Result<String> {
     })
 }
 
-/// XML attribute escaping.
-fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -346,10 +324,7 @@ mod tests {
     }
 
     fn neash(s: &Scenario) -> usize {
-        s.schemes
-            .iter()
-            .position(|x| x.name == "NeASh-SrcHQ")
-            .unwrap()
+        s.scheme_index("NeASh-SrcHQ").unwrap()
     }
 
     #[test]
@@ -410,7 +385,7 @@ mod tests {
         assert!(typed_value(VarType::Integer, &Value::Int(1 << 40)).is_err());
         assert!(typed_value(VarType::Real, &Value::Real(f64::NAN)).is_err());
         assert!(typed_value(VarType::Integer, &Value::Text("3".into())).is_err());
-        assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+        assert_eq!(xml_escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 
     #[test]

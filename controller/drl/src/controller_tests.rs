@@ -157,14 +157,16 @@ fn policy_round_trip_and_rejections() {
         "{e}"
     );
     // The learner snapshot: the same refusals under its own name, and its older versions.
+    // A byte flipped in the middle, and the bytes without their last `cut`.
+    let damaged = |bytes: &[u8], cut: usize| {
+        let mut flipped = bytes.to_vec();
+        flipped[bytes.len() / 2] ^= 1;
+        (flipped, bytes[..bytes.len() - cut].to_vec())
+    };
     let snap = a.snapshot();
-    let mut bad = snap.clone();
-    bad[snap.len() / 2] ^= 1;
+    let (bad, short) = damaged(&snap, 3);
     named(c.restore(&bad).unwrap_err(), "learner snapshot is corrupt");
-    named(
-        c.restore(&snap[..snap.len() - 3]).unwrap_err(),
-        "learner snapshot truncated",
-    );
+    named(c.restore(&short).unwrap_err(), "learner snapshot truncated");
     for version in [2, 3, 5] {
         let mut other = snap.clone();
         other[8] = version;
@@ -176,13 +178,9 @@ fn policy_round_trip_and_rejections() {
         let old = crate::policy_file::legacy::encode(version, &file);
         c.load_policy(&old).unwrap();
         assert_eq!(c.weights(), a.weights());
-        let mut bad = old.clone();
-        bad[old.len() / 2] ^= 1;
+        let (bad, short) = damaged(&old, 1);
         named(c.load_policy(&bad).unwrap_err(), "legacy policy file");
-        named(
-            c.load_policy(&old[..old.len() - 1]).unwrap_err(),
-            "legacy policy file",
-        );
+        named(c.load_policy(&short).unwrap_err(), "legacy policy file");
     }
     let e = named(
         c.load_policy(&crate::policy_file::legacy::encode(1, &file))
@@ -443,28 +441,26 @@ fn sparse_learning_stays_close_to_dense() {
     }
 }
 
+/// DRL's three learners stay within 1 MiB; CRL's traces take no more than its weights.
 #[test]
 fn memory_budgets() {
-    let mut w = crate::bench::Workload::kicking(Scheme::NeASh, 1).unwrap();
-    for _ in 0..20_000 {
-        w.step();
+    for (scheme, steps, actions) in [(Scheme::NeASh, 20_000, 48), (Scheme::Crl, 2_000, 4080)] {
+        let mut w = crate::bench::Workload::kicking(scheme, 1).unwrap();
+        for _ in 0..steps {
+            w.step();
+        }
+        let (weights, traces) = w.controller().memory_bytes();
+        assert_eq!(weights, 2145 * actions * 8);
+        let budget = if scheme == Scheme::Crl {
+            2 * weights
+        } else {
+            1 << 20
+        };
+        assert!(
+            weights + traces <= budget,
+            "{scheme:?} {weights} + {traces} bytes"
+        );
     }
-    let (weights, traces) = w.controller().memory_bytes();
-    assert_eq!(weights, 2145 * 48 * 8);
-    assert!(
-        weights + traces <= 1 << 20,
-        "DRL {weights} + {traces} bytes"
-    );
-    let mut w = crate::bench::Workload::kicking(Scheme::Crl, 1).unwrap();
-    for _ in 0..2_000 {
-        w.step();
-    }
-    let (weights, traces) = w.controller().memory_bytes();
-    assert_eq!(weights, 2145 * 4080 * 8);
-    assert!(
-        weights + traces <= 2 * weights,
-        "CRL {weights} + {traces} bytes"
-    );
 }
 
 #[test]

@@ -103,33 +103,33 @@ pub enum Dim {
 /// A member of a struct.
 #[derive(Debug, Clone)]
 pub struct Member {
-    pub name: String,
-    pub ty: Type,
-    pub dims: Vec<Dim>,
-    pub doc: Option<String>,
-    pub line: usize,
+    pub(super) name: String,
+    pub(super) ty: Type,
+    pub(super) dims: Vec<Dim>,
+    pub(super) doc: Option<String>,
+    pub(super) line: usize,
 }
 
 /// A `const` of a struct, its value already a Rust literal.
 #[derive(Debug, Clone)]
 pub struct Const {
-    pub name: String,
-    pub ty: Prim,
-    pub value: String,
-    pub doc: Option<String>,
-    pub line: usize,
+    pub(super) name: String,
+    pub(super) ty: Prim,
+    pub(super) value: String,
+    pub(super) doc: Option<String>,
+    pub(super) line: usize,
 }
 
 /// A struct as declared.
 #[derive(Debug, Clone)]
 pub struct Struct {
-    pub file: String,
-    pub line: usize,
-    pub package: String,
-    pub name: String,
-    pub doc: Option<String>,
-    pub consts: Vec<Const>,
-    pub members: Vec<Member>,
+    pub(super) file: String,
+    pub(super) line: usize,
+    pub(super) package: String,
+    pub(super) name: String,
+    pub(super) doc: Option<String>,
+    pub(super) consts: Vec<Const>,
+    pub(super) members: Vec<Member>,
 }
 
 impl Struct {

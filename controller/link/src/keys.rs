@@ -39,39 +39,31 @@ pub fn check_id(id: &str) -> Result<&str, LinkError> {
     }
 }
 
-/// `naodrl/robot/<robot>/state`.
-pub fn state(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/robot/{}/state", check_id(robot)?))
+/// One function a key: `name(id)` checks the id and fills it into the key.
+macro_rules! keys {
+    ($($(#[$doc:meta])* $name:ident($id:ident) => $key:literal;)*) => {$(
+        $(#[$doc])*
+        pub fn $name($id: &str) -> Result<String, LinkError> {
+            Ok(format!($key, check_id($id)?))
+        }
+    )*};
 }
 
-/// `naodrl/robot/<robot>/cmd/walk`.
-pub fn walk_command(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/robot/{}/cmd/walk", check_id(robot)?))
-}
-
-/// `naodrl/run/<run>/telemetry`.
-pub fn telemetry(run: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/run/{}/telemetry", check_id(run)?))
-}
-
-/// `naodrl/run/<run>/episode`.
-pub fn episode(run: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/run/{}/episode", check_id(run)?))
-}
-
-/// `naodrl/run/<run>/controller`.
-pub fn controller_episode(run: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/run/{}/controller", check_id(run)?))
-}
-
-/// `naodrl/robot/<robot>/alive/bridge`.
-pub fn alive_bridge(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/robot/{}/alive/bridge", check_id(robot)?))
-}
-
-/// `naodrl/robot/<robot>/alive/robot`.
-pub fn alive_robot(robot: &str) -> Result<String, LinkError> {
-    Ok(format!("naodrl/robot/{}/alive/robot", check_id(robot)?))
+keys! {
+    /// `naodrl/robot/<robot>/state`.
+    state(robot) => "naodrl/robot/{}/state";
+    /// `naodrl/robot/<robot>/cmd/walk`.
+    walk_command(robot) => "naodrl/robot/{}/cmd/walk";
+    /// `naodrl/robot/<robot>/alive/bridge`.
+    alive_bridge(robot) => "naodrl/robot/{}/alive/bridge";
+    /// `naodrl/robot/<robot>/alive/robot`.
+    alive_robot(robot) => "naodrl/robot/{}/alive/robot";
+    /// `naodrl/run/<run>/telemetry`.
+    telemetry(run) => "naodrl/run/{}/telemetry";
+    /// `naodrl/run/<run>/episode`.
+    episode(run) => "naodrl/run/{}/episode";
+    /// `naodrl/run/<run>/controller`.
+    controller_episode(run) => "naodrl/run/{}/controller";
 }
 
 #[cfg(test)]

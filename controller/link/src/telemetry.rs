@@ -38,33 +38,33 @@ impl std::fmt::Debug for TelemetryPublisher {
     }
 }
 
+/// Puts one encoded message (`what` names it in the error).
+fn put(
+    publisher: &zenoh::pubsub::Publisher<'static>,
+    bytes: Vec<u8>,
+    what: &str,
+) -> Result<(), LinkError> {
+    publisher
+        .put(bytes)
+        .wait()
+        .map_err(LinkError::zenoh(format!("put {what}")))
+}
+
 impl TelemetryPublisher {
     /// A publisher for run `run` that publishes every `decimation`-th step (0 counts as 1).
     pub fn new(session: &LinkSession, run: &str, decimation: u32) -> Result<Self, LinkError> {
-        let s = session.session();
-        let step_key = keys::telemetry(run)?;
-        let episode_key = keys::episode(run)?;
-        let steps = s
-            .declare_publisher(step_key.clone())
-            .congestion_control(CongestionControl::Drop)
-            .priority(Priority::DataLow)
-            .wait()
-            .map_err(LinkError::zenoh(format!("declare publisher {step_key}")))?;
-        let episodes = s
-            .declare_publisher(episode_key.clone())
-            .congestion_control(CongestionControl::Drop)
-            .priority(Priority::Data)
-            .wait()
-            .map_err(LinkError::zenoh(format!("declare publisher {episode_key}")))?;
-        let controller_key = keys::controller_episode(run)?;
-        let controller_episodes = s
-            .declare_publisher(controller_key.clone())
-            .congestion_control(CongestionControl::Drop)
-            .priority(Priority::Data)
-            .wait()
-            .map_err(LinkError::zenoh(format!(
-                "declare publisher {controller_key}"
-            )))?;
+        let publisher = |key: String, priority| {
+            session
+                .session()
+                .declare_publisher(key.clone())
+                .congestion_control(CongestionControl::Drop)
+                .priority(priority)
+                .wait()
+                .map_err(LinkError::zenoh(format!("declare publisher {key}")))
+        };
+        let steps = publisher(keys::telemetry(run)?, Priority::DataLow)?;
+        let episodes = publisher(keys::episode(run)?, Priority::Data)?;
+        let controller_episodes = publisher(keys::controller_episode(run)?, Priority::Data)?;
         Ok(Self {
             run: run.to_owned(),
             decimation: u64::from(decimation.max(1)),
@@ -118,31 +118,23 @@ impl TelemetryPublisher {
     }
 
     fn publish(&mut self, msg: &StepTelemetry) -> Result<(), LinkError> {
-        let bytes = msg.encode()?;
-        self.steps
-            .put(bytes)
-            .wait()
-            .map_err(LinkError::zenoh("put step telemetry"))?;
+        put(&self.steps, msg.encode()?, "step telemetry")?;
         self.published += 1;
         Ok(())
     }
 
     /// Publishes the controller's view of an episode's end.
     pub fn controller_episode(&self, msg: &ControllerEpisode) -> Result<(), LinkError> {
-        let bytes = msg.encode()?;
-        self.controller_episodes
-            .put(bytes)
-            .wait()
-            .map_err(LinkError::zenoh("put controller episode"))
+        put(
+            &self.controller_episodes,
+            msg.encode()?,
+            "controller episode",
+        )
     }
 
     /// Publishes an episode summary.
     pub fn episode(&self, msg: &EpisodeSummary) -> Result<(), LinkError> {
-        let bytes = msg.encode()?;
-        self.episodes
-            .put(bytes)
-            .wait()
-            .map_err(LinkError::zenoh("put episode summary"))
+        put(&self.episodes, msg.encode()?, "episode summary")
     }
 
     /// Steps offered and steps published so far.

@@ -37,66 +37,58 @@ fn subscribe(
     (sub, rx)
 }
 
+/// `from` puts `byte` on `key`, and each receiver hears exactly that.
+fn put_is_heard(
+    from: &LinkSession,
+    key: &str,
+    byte: u8,
+    by: &[&mpsc::Receiver<(String, Vec<u8>)>],
+) {
+    from.session().put(key, vec![byte]).wait().unwrap();
+    for rx in by {
+        assert_eq!(rx.recv_timeout(WAIT).unwrap(), (key.to_owned(), vec![byte]));
+    }
+}
+
+/// Three sessions opened one after the other on one meeting point.
+fn three_sessions(cfg: &SessionConfig) -> (LinkSession, LinkSession, LinkSession) {
+    let open = || LinkSession::open(cfg).unwrap();
+    (open(), open(), open())
+}
+
 fn settle() {
     std::thread::sleep(Duration::from_millis(300));
 }
 
 #[test]
 fn first_listens_others_connect_and_all_hear_each_other() {
-    let cfg = SessionConfig::loopback(27447);
-    let a = LinkSession::open(&cfg).unwrap();
-    let b = LinkSession::open(&cfg).unwrap();
-    let c = LinkSession::open(&cfg).unwrap();
+    let (a, b, c) = three_sessions(&SessionConfig::loopback(27447));
     assert_eq!(a.role(), SessionRole::Listening);
     assert_eq!(b.role(), SessionRole::Connected);
     assert_eq!(c.role(), SessionRole::Connected);
     let (_sa, ra) = subscribe(&a, keys::ALL);
     let (_sc, rc) = subscribe(&c, keys::ALL);
     settle();
-    b.session().put("naodrl/x/state", vec![7u8]).wait().unwrap();
-    assert_eq!(
-        ra.recv_timeout(WAIT).unwrap(),
-        ("naodrl/x/state".into(), vec![7])
-    );
-    assert_eq!(
-        rc.recv_timeout(WAIT).unwrap(),
-        ("naodrl/x/state".into(), vec![7])
-    );
+    put_is_heard(&b, "naodrl/x/state", 7, &[&ra, &rc]);
 }
 
 #[test]
 fn the_others_stay_meshed_when_the_first_leaves() {
     let cfg = SessionConfig::loopback(27448);
-    let first = LinkSession::open(&cfg).unwrap();
-    let b = LinkSession::open(&cfg).unwrap();
-    let c = LinkSession::open(&cfg).unwrap();
+    let (first, b, c) = three_sessions(&cfg);
     assert_eq!(first.role(), SessionRole::Listening);
     let (_sc, rc) = subscribe(&c, keys::ALL);
     // Gossip: b and c learn each other's own listeners through the first and connect.
     std::thread::sleep(Duration::from_millis(1000));
     first.close().unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    b.session()
-        .put("naodrl/robot/x/state", vec![9u8])
-        .wait()
-        .unwrap();
-    assert_eq!(
-        rc.recv_timeout(WAIT).unwrap(),
-        ("naodrl/robot/x/state".into(), vec![9])
-    );
+    put_is_heard(&b, "naodrl/robot/x/state", 9, &[&rc]);
     // A newcomer takes the free meeting point, and the two that stayed join it.
     let d = LinkSession::open(&cfg).unwrap();
     assert_eq!(d.role(), SessionRole::Listening);
     let (_sd, rd) = subscribe(&d, keys::ALL);
     std::thread::sleep(Duration::from_millis(1500));
-    c.session()
-        .put("naodrl/robot/x/state", vec![10u8])
-        .wait()
-        .unwrap();
-    assert_eq!(
-        rd.recv_timeout(WAIT).unwrap(),
-        ("naodrl/robot/x/state".into(), vec![10])
-    );
+    put_is_heard(&c, "naodrl/robot/x/state", 10, &[&rd]);
 }
 
 #[test]

@@ -154,12 +154,7 @@ pub(crate) mod tests {
         }
         let mut writer = EpisodeWriter::create(&dir.join(EPISODES_CSV)).unwrap();
         writer.write_all(&records).unwrap();
-        let metric = MetricSpec {
-            name: "scored_goal_rate".to_string(),
-            better: Better::Higher,
-            threshold: 50.0,
-            window: 2,
-        };
+        let metric = crate::report::stats::tests::higher("scored_goal_rate", 50.0, 2);
         let wall = BTreeMap::from([("Good".to_string(), 1.5)]);
         let paper = BTreeMap::from([(
             "Bad".to_string(),

@@ -181,12 +181,7 @@ mod tests {
             .enumerate()
             .map(|(e, &m)| crate::report::records::tests::record("A", 0, e as u32, m))
             .collect();
-        let metric = MetricSpec {
-            name: "m".to_string(),
-            better: Better::Higher,
-            threshold: 200.0,
-            window: 1,
-        };
+        let metric = crate::report::stats::tests::higher("m", 200.0, 1);
         let stats = scheme_stats(&records, &metric, &[]).unwrap();
         let (x_max, lo, hi) = ranges(&metric, &stats);
         assert_eq!(x_max, 3.0);
@@ -206,12 +201,7 @@ mod tests {
                 })
             })
             .collect();
-        let metric = MetricSpec {
-            name: "scored_goal_rate".to_string(),
-            better: Better::Higher,
-            threshold: 40.0,
-            window: 10,
-        };
+        let metric = crate::report::stats::tests::higher("scored_goal_rate", 40.0, 10);
         let stats = scheme_stats(&records, &metric, &[]).unwrap();
         let result = plot_learning_curves(&path, "test", &metric, &stats);
         if Path::new(DEFAULT_FONT).exists() {

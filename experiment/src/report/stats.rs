@@ -310,9 +310,19 @@ fn one_scheme(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::report::records::tests::record;
+
+    /// A metric called `name` (the plots' y label) whose higher values are better.
+    pub(crate) fn higher(name: &str, threshold: f64, window: usize) -> MetricSpec {
+        MetricSpec {
+            name: name.to_string(),
+            better: Better::Higher,
+            threshold,
+            window,
+        }
+    }
 
     fn spec(better: Better, threshold: f64, window: usize) -> MetricSpec {
         MetricSpec {

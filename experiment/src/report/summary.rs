@@ -198,12 +198,7 @@ mod tests {
     fn sample() -> Summary {
         Summary {
             scenario: "kicking-2d".to_string(),
-            metric: MetricSpec {
-                name: "scored_goal_rate".to_string(),
-                better: Better::Higher,
-                threshold: 40.0,
-                window: 200,
-            },
+            metric: crate::report::stats::tests::higher("scored_goal_rate", 40.0, 200),
             episodes: 2000,
             runs: 25,
             schemes: vec![

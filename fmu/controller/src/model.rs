@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use drl::{Controller, EpisodeEnd};
-use fmi2::{DefaultExperiment, Environment, Model, ModelInfo, StepError, Values, Variable};
+use fmi2::{Environment, Model, ModelInfo, StepError, Values, Variable};
 
 use crate::fmu_state::ControllerState;
 use crate::params::variables;
@@ -72,22 +72,12 @@ impl ControllerModel {
 
 impl Model for ControllerModel {
     fn info() -> ModelInfo {
-        ModelInfo {
-            name: "DrlController".into(),
-            identifier: "DrlController".into(),
-            guid: "{5b0d3c52-8f1e-4c7a-9a41-6d2e0b7f3a11}".into(),
-            description: "Decentralized SARSA(lambda) walk controller for a NAO (DRL-Ind, \
-                          DRL+CoSh, DRL+NeASh, CRL), after Leottau et al. 2019"
-                .into(),
-            author: "naodrl".into(),
-            version: env!("CARGO_PKG_VERSION").into(),
-            generation_tool: "naodrl".into(),
-            default_experiment: Some(DefaultExperiment {
-                start_time: 0.0,
-                stop_time: 60.0,
-                step_size: 0.2,
-            }),
-        }
+        ModelInfo::naodrl(
+            "DrlController",
+            "{5b0d3c52-8f1e-4c7a-9a41-6d2e0b7f3a11}",
+            "Decentralized SARSA(lambda) walk controller for a NAO (DRL-Ind, \
+                          DRL+CoSh, DRL+NeASh, CRL), after Leottau et al. 2019",
+        )
     }
 
     fn variables() -> Vec<Variable> {
@@ -152,12 +142,7 @@ impl Model for ControllerModel {
 
     // One decision per communication point, whatever its length: the step size only sets
     // when the next observation comes.
-    const CAPABILITIES: fmi2::Capabilities = fmi2::Capabilities {
-        variable_step_size: true,
-        get_and_set_state: true,
-        serialize_state: true,
-        only_one_instance_per_process: false,
-    };
+    const CAPABILITIES: fmi2::Capabilities = fmi2::Capabilities::FULL;
 
     fn save(&self) -> Result<Vec<u8>, String> {
         let tally = self

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use drl::sarsa::SarsaParams;
 use drl::{DrawSharing, ExplorationRule, FirstAction, NeashExploit, NeashSpread, Scheme};
-use fmi2::{Row, Table, Values, Variable};
+use fmi2::{Row, StartValue, Table, Values, Variable};
 use serde::Serialize;
 
 use crate::settings::{items, Settings, Source};
@@ -45,33 +45,15 @@ fn ok<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     Ok(f())
 }
 
-/// A Real parameter over every learner's SARSA parameters.
-fn sarsa_real(
-    name: &str,
-    vr: u32,
-    d: &str,
-    get: fn(&SarsaParams) -> f64,
-    set: fn(&mut SarsaParams, f64),
+/// A parameter over a field of every learner's SARSA parameters.
+fn sarsa<T: StartValue + Copy + 'static>(
+    var: Variable,
+    field: fn(&mut SarsaParams) -> &mut T,
 ) -> Row<Settings> {
-    Row::real(
-        Variable::real(name, vr).parameter().description(d),
-        move |s: &Settings| s.learner().map(get),
-        move |s, x| ok(|| s.learners().for_each(|l| set(l, x))),
-    )
-}
-
-/// A Boolean parameter over every learner's SARSA parameters.
-fn sarsa_switch(
-    name: &str,
-    vr: u32,
-    d: &str,
-    get: fn(&SarsaParams) -> bool,
-    set: fn(&mut SarsaParams, bool),
-) -> Row<Settings> {
-    Row::boolean(
-        Variable::boolean(name, vr).parameter().description(d),
-        move |s: &Settings| s.learner().map(get),
-        move |s, x| ok(|| s.learners().for_each(|l| set(l, x))),
+    Row::value(
+        var.parameter(),
+        move |s: &Settings| s.learner().map(|l| *field(&mut l.clone())),
+        move |s, x| ok(|| s.learners().for_each(|l| *field(l) = x)),
     )
 }
 
@@ -108,15 +90,20 @@ const GAIN_NAMES: [&str; 9] = [
 ];
 const OFFSET_NAMES: [&str; 3] = ["offset_vx", "offset_vy", "offset_vtheta"];
 
-fn path(s: String) -> Option<PathBuf> {
-    (!s.is_empty()).then(|| PathBuf::from(s))
-}
-
-fn shown(p: &Option<PathBuf>) -> Option<String> {
-    Some(
-        p.as_ref()
-            .map(|p| p.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+/// A String parameter over a path of the settings (empty: none).
+fn path_param(
+    var: Variable,
+    d: &str,
+    get: fn(&Settings) -> &Option<PathBuf>,
+    set: fn(&mut Settings) -> &mut Option<PathBuf>,
+) -> Row<Settings> {
+    Row::value(
+        var.parameter().description(d),
+        move |s: &Settings| {
+            let shown = get(s).as_ref().map(|p| p.to_string_lossy().into_owned());
+            Some(shown.unwrap_or_default())
+        },
+        move |s, x: String| ok(|| *set(s) = (!x.is_empty()).then(|| PathBuf::from(x))),
     )
 }
 
@@ -247,7 +234,7 @@ fn table() -> Table<Settings> {
                  SrcLQ): kicking-hq, kicking-lq, dribbling, linear (the k_* gains), none",
             )
         }),
-        Row::real(
+        Row::value(
             Variable::real("alpha", 12)
                 .parameter()
                 .min(SMALLEST_POSITIVE)
@@ -256,23 +243,17 @@ fn table() -> Table<Settings> {
             |s: &Settings| s.learner().map(|l| l.alpha),
             |s, x| ok(|| s.learners().for_each(|l| l.alpha = x)),
         ),
-        sarsa_real(
-            "lambda",
-            13,
-            "eligibility trace decay",
-            |l| l.lambda,
-            |l, x| l.lambda = x,
+        sarsa(
+            Variable::real("lambda", 13).description("eligibility trace decay"),
+            |l| &mut l.lambda,
         )
         .with(|v| v.min(0.0).max(1.0)),
-        sarsa_real(
-            "discount",
-            14,
-            "discount factor (the paper's gamma)",
-            |l| l.gamma,
-            |l, x| l.gamma = x,
+        sarsa(
+            Variable::real("discount", 14).description("discount factor (the paper's gamma)"),
+            |l| &mut l.gamma,
         )
         .with(|v| v.min(0.0).max(1.0)),
-        Row::real(
+        Row::value(
             Variable::real("epsilon0", 15)
                 .parameter()
                 .min(0.0)
@@ -281,7 +262,7 @@ fn table() -> Table<Settings> {
             move |s: &Settings| Some(ex(s).epsilon0),
             |s, x| ok(|| s.config.exploration.epsilon0 = x),
         ),
-        Row::real(
+        Row::value(
             Variable::real("dec", 16).parameter().min(0.0).description(
                 "decay factor: epsilon = epsilon0 exp(-dec episode / max_episodes); unset: \
                  the scheme's Table 1 value",
@@ -289,7 +270,7 @@ fn table() -> Table<Settings> {
             |s: &Settings| s.exponential().map(|(d, _)| d),
             |s, x| s.decay(|dec, _| *dec = x),
         ),
-        Row::real(
+        Row::value(
             Variable::real("beta0", 17)
                 .parameter()
                 .min(0.0)
@@ -298,7 +279,7 @@ fn table() -> Table<Settings> {
             move |s: &Settings| Some(ex(s).beta0),
             |s, x| ok(|| s.config.exploration.beta0 = x),
         ),
-        Row::real(
+        Row::value(
             Variable::real("neash_rho", 18)
                 .parameter()
                 .min(0.0)
@@ -309,7 +290,7 @@ fn table() -> Table<Settings> {
             |s: &Settings| s.config.agents.first().map(|a| a.rho),
             |s, x| ok(|| s.config.agents.iter_mut().for_each(|a| a.rho = x)),
         ),
-        Row::boolean(
+        Row::value(
             Variable::boolean("paper_q0", 2).parameter().description(
                 "true: the authors' initial Q at this discount (0 Ind, 3 NeASh, -3/gamma CoSh); \
                  false: q0 (the presets start from the authors' at discount 0.99)",
@@ -326,14 +307,11 @@ fn table() -> Table<Settings> {
                 ok(|| s.learners().for_each(|l| l.initial_q = q))
             },
         ),
-        sarsa_real(
-            "q0",
-            19,
-            "initial Q of every learner (over paper_q0)",
-            |l| l.initial_q,
-            |l, x| l.initial_q = x,
+        sarsa(
+            Variable::real("q0", 19).description("initial Q of every learner (over paper_q0)"),
+            |l| &mut l.initial_q,
         ),
-        Row::real(
+        Row::value(
             Variable::real("tau0", 32).parameter().min(0.0).description(
                 "initial softmax temperature in units of Q, decayed like epsilon (exploration \
                  = softmax)",
@@ -341,7 +319,7 @@ fn table() -> Table<Settings> {
             move |s: &Settings| Some(ex(s).tau0),
             |s, x| ok(|| s.config.exploration.tau0 = x),
         ),
-        Row::integer(
+        Row::value(
             Variable::integer("max_episodes", 3)
                 .parameter()
                 .min(1.0)
@@ -353,42 +331,40 @@ fn table() -> Table<Settings> {
                 Ok(())
             },
         ),
-        Row::integer(
+        Row::value(
             Variable::integer("seed", 4)
                 .parameter()
                 .description("seed of the controller's random generator"),
             |s: &Settings| Some(s.seed as u32 as i32),
             |s, x| ok(|| s.seed = u64::from(x as u32)),
         ),
-        Row::boolean(
+        Row::value(
             Variable::boolean("learning", 1)
                 .parameter()
                 .description("learn (else act greedily on a frozen policy)"),
             |s: &Settings| Some(s.learning),
             |s, x| ok(|| s.learning = x),
         ),
-        Row::boolean(
+        Row::value(
             Variable::boolean("random_ties", 3).parameter().description(
                 "greedy ties go to a random one of the tied actions (else the lowest index)",
             ),
             move |s: &Settings| Some(ex(s).random_ties),
             |s, x| ok(|| s.config.exploration.random_ties = x),
         ),
-        sarsa_switch(
-            "raw_trace_activations",
-            6,
-            "traces accumulate the raw RBF activations while Q is the normalised sum (the \
-             authors' step size)",
-            |l| l.raw_trace_activations,
-            |l, x| l.raw_trace_activations = x,
+        sarsa(
+            Variable::boolean("raw_trace_activations", 6).description(
+                "traces accumulate the raw RBF activations while Q is the normalised sum (the \
+                 authors' step size)",
+            ),
+            |l| &mut l.raw_trace_activations,
         ),
-        sarsa_switch(
-            "step_ramp",
-            7,
-            "scale the k-th update of an episode by a factor from 1/n_actions halving its \
-             distance to 1 each step (the authors' code)",
-            |l| l.step_ramp,
-            |l, x| l.step_ramp = x,
+        sarsa(
+            Variable::boolean("step_ramp", 7).description(
+                "scale the k-th update of an episode by a factor from 1/n_actions halving its \
+                 distance to 1 each step (the authors' code)",
+            ),
+            |l| &mut l.step_ramp,
         ),
         exploration_choice(
             "first_action",
@@ -434,28 +410,26 @@ fn table() -> Table<Settings> {
              action units (paper text)",
             |e| &mut e.neash_spread,
         ),
-        Row::string(
-            Variable::string("policy_in", 3)
-                .parameter()
-                .description("policy file to start from (empty: fresh weights)"),
-            |s: &Settings| shown(&s.policy_in),
-            |s, x| ok(|| s.policy_in = path(x)),
+        path_param(
+            Variable::string("policy_in", 3),
+            "policy file to start from (empty: fresh weights)",
+            |s| &s.policy_in,
+            |s| &mut s.policy_in,
         ),
-        Row::string(
-            Variable::string("policy_out", 4)
-                .parameter()
-                .description("policy file written at fmi2Terminate (empty: none)"),
-            |s: &Settings| shown(&s.policy_out),
-            |s, x| ok(|| s.policy_out = path(x)),
+        path_param(
+            Variable::string("policy_out", 4),
+            "policy file written at fmi2Terminate (empty: none)",
+            |s| &s.policy_out,
+            |s| &mut s.policy_out,
         ),
-        Row::boolean(
+        Row::value(
             Variable::boolean("telemetry", 4)
                 .parameter()
                 .description("publish per-step telemetry and episode summaries on zenoh"),
             |s: &Settings| Some(s.telemetry),
             |s, x| ok(|| s.telemetry = x),
         ),
-        Row::integer(
+        Row::value(
             Variable::integer("telemetry_decimation", 5)
                 .parameter()
                 .min(1.0)
@@ -463,19 +437,18 @@ fn table() -> Table<Settings> {
             |s: &Settings| i32::try_from(s.telemetry_decimation).ok(),
             |s, x| ok(|| s.telemetry_decimation = x.max(1) as u32),
         ),
-        Row::string(
+        Row::value(
             Variable::string("run_id", 6)
                 .parameter()
                 .description("run id of the keys naodrl/run/<run_id>/telemetry and /controller"),
             |s: &Settings| Some(s.run_id.clone()),
             |s, x| ok(|| s.run_id = x),
         ),
-        Row::string(
-            Variable::string("zenoh_config", 7).parameter().description(
-                "zenoh JSON5 config file (empty: peer on loopback, tcp/127.0.0.1:7447)",
-            ),
-            |s: &Settings| shown(&s.zenoh_config),
-            |s, x| ok(|| s.zenoh_config = path(x)),
+        path_param(
+            Variable::string("zenoh_config", 7),
+            "zenoh JSON5 config file (empty: peer on loopback, tcp/127.0.0.1:7447)",
+            |s| &s.zenoh_config,
+            |s| &mut s.zenoh_config,
         ),
         Row::plain(
             Variable::string("config", CONFIG.0)
@@ -488,7 +461,7 @@ fn table() -> Table<Settings> {
     ];
     for (i, name) in GAIN_NAMES.iter().enumerate() {
         let (r, c) = (i / 3, i % 3);
-        rows.push(Row::real(
+        rows.push(Row::value(
             Variable::real(name, 20 + i as u32)
                 .parameter()
                 .description("Eq. 5 gain of the source's default branch (source = linear)"),
@@ -497,7 +470,7 @@ fn table() -> Table<Settings> {
         ));
     }
     for (i, name) in OFFSET_NAMES.iter().enumerate() {
-        rows.push(Row::real(
+        rows.push(Row::value(
             Variable::real(name, 29 + i as u32)
                 .parameter()
                 .unit(if i == 2 { "deg/s" } else { "mm/s" })

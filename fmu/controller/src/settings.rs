@@ -65,27 +65,27 @@ impl Source {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// The preset's task.
-    pub task: Task,
+    pub(crate) task: Task,
     /// The source of knowledge.
-    pub source: Source,
+    pub(crate) source: Source,
     /// The learner.
-    pub config: ControllerConfig,
+    pub(crate) config: ControllerConfig,
     /// Seed of the controller's random generator.
-    pub seed: u64,
+    pub(crate) seed: u64,
     /// Learning on (else the greedy policy, frozen).
-    pub learning: bool,
+    pub(crate) learning: bool,
     /// Policy file to start from.
-    pub policy_in: Option<PathBuf>,
+    pub(crate) policy_in: Option<PathBuf>,
     /// Policy file written at termination.
-    pub policy_out: Option<PathBuf>,
+    pub(crate) policy_out: Option<PathBuf>,
     /// Publish telemetry on zenoh.
-    pub telemetry: bool,
+    pub(crate) telemetry: bool,
     /// Publish every Nth step's telemetry.
-    pub telemetry_decimation: u32,
+    pub(crate) telemetry_decimation: u32,
     /// Run id of the telemetry keys.
-    pub run_id: String,
+    pub(crate) run_id: String,
     /// A zenoh JSON5 configuration file for the telemetry.
-    pub zenoh_config: Option<PathBuf>,
+    pub(crate) zenoh_config: Option<PathBuf>,
 }
 
 impl Settings {

@@ -329,20 +329,25 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Sta
             let Some(slot) = state.as_mut() else {
                 return null(i, Call::GetFmuState, "FMUstate");
             };
-            let snap = match i.glue.get_state() {
-                Ok(s) => s,
-                Err(s) => return s,
-            };
-            if !slot.is_null() && i.states.contains(&(*slot as usize)) {
-                // SAFETY: registered pointers are live boxed Snapshots of this instance.
-                *(*slot as *mut Snapshot) = snap;
-            } else {
-                *slot = Box::into_raw(Box::new(snap)) as FmuState;
-                i.states.insert(*slot as usize);
+            match i.glue.get_state() {
+                Ok(snap) => store(i, slot, snap),
+                Err(s) => s,
             }
-            Status::Ok
         })
     }
+}
+
+/// Puts `snap` in the master's `*slot`: over the state already there if it is one of ours,
+/// else in a new allocation that the instance registers.
+fn store(i: &mut Exported<impl Model>, slot: &mut FmuState, snap: Snapshot) -> Status {
+    if !slot.is_null() && i.states.contains(&(*slot as usize)) {
+        // SAFETY: a registered pointer is a live Box<Snapshot> of this instance.
+        unsafe { *(*slot as *mut Snapshot) = snap };
+    } else {
+        *slot = Box::into_raw(Box::new(snap)) as FmuState;
+        i.states.insert(*slot as usize);
+    }
+    Status::Ok
 }
 
 fn known(i: &Exported<impl Model>, call: Call, s: FmuState) -> Result<&Snapshot, Status> {
@@ -472,18 +477,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             let (Some(src), Some(slot)) = (slice(bytes.cast::<u8>(), size), state.as_mut()) else {
                 return null(i, call, "serializedState or FMUstate");
             };
-            let snap = match i.glue.deserialize(src) {
-                Ok(s) => s,
-                Err(s) => return s,
-            };
-            if !slot.is_null() && i.states.contains(&(*slot as usize)) {
-                // SAFETY: a registered pointer is a live Box<Snapshot> of this instance.
-                *(*slot as *mut Snapshot) = snap;
-            } else {
-                *slot = Box::into_raw(Box::new(snap)) as FmuState;
-                i.states.insert(*slot as usize);
+            match i.glue.deserialize(src) {
+                Ok(snap) => store(i, slot, snap),
+                Err(s) => s,
             }
-            Status::Ok
         })
     }
 }
@@ -525,20 +522,11 @@ pub unsafe fn get_status<M: Model>(c: Component, _kind: c_int, _value: *mut c_in
 
 /// `fmi2GetRealStatus`: answers `fmi2LastSuccessfulTime`.
 pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, value: *mut f64) -> Status {
-    // SAFETY: forwarded from the master; `value` checked for null.
+    let answered = ffi::status_kind::LAST_SUCCESSFUL_TIME;
+    // SAFETY: forwarded from the master.
     unsafe {
-        with::<M>(c, |i| {
-            if let Err(s) = i.glue.check(Call::GetRealStatus) {
-                return s;
-            }
-            match (kind, value.as_mut()) {
-                (ffi::status_kind::LAST_SUCCESSFUL_TIME, Some(v)) => {
-                    *v = i.glue.time();
-                    Status::Ok
-                }
-                (_, None) => null(i, Call::GetRealStatus, "value"),
-                _ => Status::Discard,
-            }
+        status::<M, _>(c, Call::GetRealStatus, (kind, answered), value, |i| {
+            i.glue.time()
         })
     }
 }
@@ -549,19 +537,37 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: c_int,
     value: *mut Boolean,
 ) -> Status {
+    let answered = ffi::status_kind::TERMINATED;
+    // SAFETY: forwarded from the master.
+    unsafe {
+        status::<M, _>(c, Call::GetBooleanStatus, (kind, answered), value, |i| {
+            Boolean::from(i.glue.terminate_requested())
+        })
+    }
+}
+
+/// A status query `call` of `kinds.0` that answers the one kind `kinds.1` with `read`, and
+/// any other kind with `fmi2Discard`.
+unsafe fn status<M: Model, T>(
+    c: Component,
+    call: Call,
+    kinds: (c_int, c_int),
+    value: *mut T,
+    read: impl FnOnce(&Exported<M>) -> T,
+) -> Status {
     // SAFETY: forwarded from the master; `value` checked for null.
     unsafe {
         with::<M>(c, |i| {
-            if let Err(s) = i.glue.check(Call::GetBooleanStatus) {
+            if let Err(s) = i.glue.check(call) {
                 return s;
             }
-            match (kind, value.as_mut()) {
-                (ffi::status_kind::TERMINATED, Some(v)) => {
-                    *v = Boolean::from(i.glue.terminate_requested());
+            match (value.as_mut(), kinds.0 == kinds.1) {
+                (None, _) => null(i, call, "value"),
+                (Some(v), true) => {
+                    *v = read(i);
                     Status::Ok
                 }
-                (_, None) => null(i, Call::GetBooleanStatus, "value"),
-                _ => Status::Discard,
+                (Some(_), false) => Status::Discard,
             }
         })
     }

@@ -117,7 +117,7 @@ pub use md_read::{
     ModelVariables, ParseError, ScalarVariable, SimpleType, TypeAttributes, TypeDefinitions,
     UnitDefinitions, UnitXml, Unknown, Unknowns,
 };
-pub use md_write::{model_description, model_description_with, TableError};
+pub use md_write::{escape as xml_escape, model_description, model_description_with, TableError};
 pub use model::{Capabilities, DefaultExperiment, Environment, Model, ModelInfo, StepError};
 pub use native::NativeInstance;
 pub use param::{
@@ -127,4 +127,6 @@ pub use param::{
 pub use slave::{Slave, StepOutcome};
 pub use state::{Call, Phase};
 pub use values::{BooleanRef, IntegerRef, RealRef, StringRef, Values, MAX_VALUE_REFERENCE};
-pub use variable::{Causality, EnumType, Initial, Start, VarType, Variability, Variable};
+pub use variable::{
+    Causality, EnumType, Initial, Start, StartValue, VarType, Variability, Variable,
+};

@@ -32,8 +32,8 @@ fn base_unit(name: &str) -> Option<&'static str> {
     })
 }
 
-/// Escapes text for an XML attribute value.
-pub(crate) fn escape(s: &str) -> String {
+/// Escapes text for an XML attribute value (also the SSP files naodrl writes).
+pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {

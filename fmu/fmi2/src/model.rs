@@ -38,6 +38,28 @@ pub struct ModelInfo {
     pub default_experiment: Option<DefaultExperiment>,
 }
 
+impl ModelInfo {
+    /// The header of one of naodrl's own models: author, version and tool are naodrl's, the
+    /// `modelName` is the identifier, and the default experiment is a minute of the 0.2 s
+    /// control period that both the plant and the controller step at.
+    pub fn naodrl(identifier: &str, guid: &str, description: &str) -> ModelInfo {
+        ModelInfo {
+            name: identifier.into(),
+            identifier: identifier.into(),
+            guid: guid.into(),
+            description: description.into(),
+            author: "naodrl".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            generation_tool: "naodrl".into(),
+            default_experiment: Some(DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 60.0,
+                step_size: 0.2,
+            }),
+        }
+    }
+}
+
 /// Where the model runs: resources and instance name, and a logger for its constructor.
 pub struct Environment<'a> {
     /// The FMU's `resources` folder, decoded from the `fmuResourceLocation` URI.
@@ -76,6 +98,14 @@ impl Capabilities {
         variable_step_size: false,
         get_and_set_state: false,
         serialize_state: false,
+        only_one_instance_per_process: false,
+    };
+
+    /// Any step size, FMU states in memory and as bytes, many instances per process.
+    pub const FULL: Capabilities = Capabilities {
+        variable_step_size: true,
+        get_and_set_state: true,
+        serialize_state: true,
         only_one_instance_per_process: false,
     };
 }

@@ -6,7 +6,7 @@
 //! tables of the docs ([`markdown`]) all come from the one list, so they cannot drift apart.
 
 use crate::values::Values;
-use crate::variable::{Start, Variability, Variable};
+use crate::variable::{Start, StartValue, Variability, Variable};
 use crate::RealRef;
 
 type Set<C> = Box<dyn Fn(&mut C, &Start) -> Result<(), String> + Send + Sync>;
@@ -34,95 +34,41 @@ impl<C> Row<C> {
     /// A Real input the model reads itself at each step (discrete, as a co-simulation input
     /// is between communication points).
     pub fn real_input(name: &str, h: RealRef, unit: &str, description: &str) -> Row<C> {
-        Row::plain(
-            Variable::real(name, h.0)
-                .input()
-                .variability(Variability::Discrete)
-                .unit(unit)
-                .description(description),
-        )
+        Row::signal(Variable::real(name, h.0).input(), unit, description)
     }
 
     /// A Real output the model writes itself at each step.
     pub fn real_output(name: &str, h: RealRef, unit: &str, description: &str) -> Row<C> {
+        Row::signal(Variable::real(name, h.0).output(), unit, description)
+    }
+
+    /// A signal between steps: discrete, with its unit and description.
+    fn signal(var: Variable, unit: &str, description: &str) -> Row<C> {
         Row::plain(
-            Variable::real(name, h.0)
-                .output()
-                .variability(Variability::Discrete)
+            var.variability(Variability::Discrete)
                 .unit(unit)
                 .description(description),
         )
     }
 
-    fn typed<T: 'static>(
+    /// A parameter over a field of `C` of the variable's base type (`f64` for a Real, `i32`,
+    /// `bool` for a switch the master turns either way, `String`); `get` is `None` where the
+    /// field does not exist (a kicking field of a dribbling configuration).
+    pub fn value<T: StartValue + 'static>(
         var: Variable,
         get: impl Fn(&C) -> Option<T> + Send + Sync + 'static,
         set: impl Fn(&mut C, T) -> Result<(), String> + Send + Sync + 'static,
-        from: fn(&Start) -> Option<T>,
-        into: fn(T) -> Start,
     ) -> Row<C> {
+        assert_eq!(var.var_type, T::TYPE, "{}: field of another type", var.name);
         let name = var.name.clone();
         Row {
             var,
-            set: Some(Box::new(move |c, s| match from(s) {
+            set: Some(Box::new(move |c, s| match T::from_start(s) {
                 Some(x) => set(c, x),
                 None => Err(format!("{name}: {s:?} is of the wrong type")),
             })),
-            get: Some(Box::new(move |c| get(c).map(into))),
+            get: Some(Box::new(move |c| get(c).map(T::into_start))),
         }
-    }
-
-    /// A Real parameter over a field of `C`; `get` is `None` where the field does not exist
-    /// (a kicking field of a dribbling configuration).
-    pub fn real(
-        var: Variable,
-        get: impl Fn(&C) -> Option<f64> + Send + Sync + 'static,
-        set: impl Fn(&mut C, f64) -> Result<(), String> + Send + Sync + 'static,
-    ) -> Row<C> {
-        let from = |s: &Start| match s {
-            Start::Real(x) => Some(*x),
-            _ => None,
-        };
-        Row::typed(var, get, set, from, Start::Real)
-    }
-
-    /// An Integer parameter over a field of `C`.
-    pub fn integer(
-        var: Variable,
-        get: impl Fn(&C) -> Option<i32> + Send + Sync + 'static,
-        set: impl Fn(&mut C, i32) -> Result<(), String> + Send + Sync + 'static,
-    ) -> Row<C> {
-        let from = |s: &Start| match s {
-            Start::Integer(x) => Some(*x),
-            _ => None,
-        };
-        Row::typed(var, get, set, from, Start::Integer)
-    }
-
-    /// A Boolean parameter over a field of `C`: a switch the master turns either way.
-    pub fn boolean(
-        var: Variable,
-        get: impl Fn(&C) -> Option<bool> + Send + Sync + 'static,
-        set: impl Fn(&mut C, bool) -> Result<(), String> + Send + Sync + 'static,
-    ) -> Row<C> {
-        let from = |s: &Start| match s {
-            Start::Boolean(x) => Some(*x),
-            _ => None,
-        };
-        Row::typed(var, get, set, from, Start::Boolean)
-    }
-
-    /// A String parameter over a field of `C`.
-    pub fn string(
-        var: Variable,
-        get: impl Fn(&C) -> Option<String> + Send + Sync + 'static,
-        set: impl Fn(&mut C, String) -> Result<(), String> + Send + Sync + 'static,
-    ) -> Row<C> {
-        let from = |s: &Start| match s {
-            Start::String(x) => Some(x.clone()),
-            _ => None,
-        };
-        Row::typed(var, get, set, from, Start::String)
     }
 
     /// An Enumeration parameter of type `type_name` over a field of `C` whose Rust enum has
@@ -410,7 +356,7 @@ mod tests {
     fn table() -> Table<Config> {
         Table::new(
             vec![
-                Row::real(
+                Row::value(
                     Variable::real("gain", 0).parameter(),
                     |c: &Config| Some(c.gain),
                     |c, x| {

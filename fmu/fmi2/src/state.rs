@@ -22,6 +22,16 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Every phase, in the standard's order.
+    pub const ALL: [Phase; 6] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+
     /// The name the standard uses.
     pub fn name(self) -> &'static str {
         match self {
@@ -187,14 +197,7 @@ mod tests {
         assert!(!Call::DoStep.allowed_in(Terminated));
         assert!(Call::Reset.allowed_in(Error));
         assert!(!Call::Terminate.allowed_in(Error));
-        for p in [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepFailed,
-            Terminated,
-            Error,
-        ] {
+        for p in Phase::ALL {
             assert!(!Call::CancelStep.allowed_in(p));
         }
     }

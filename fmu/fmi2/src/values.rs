@@ -256,8 +256,12 @@ impl Values {
         }
     }
 
-    fn unknown(t: VarType, vr: u32) -> String {
-        format!("unknown value reference {vr} for a {} variable", t.name())
+    /// The storage slot of `(t, vr)`, or the error that names an unknown value reference.
+    #[inline]
+    fn slot_of(&self, t: VarType, vr: u32) -> Result<usize, String> {
+        self.table
+            .slot(t, vr)
+            .ok_or_else(|| format!("unknown value reference {vr} for a {} variable", t.name()))
     }
 
     /// Finds the variable, checks that the master may set it now.
@@ -268,7 +272,7 @@ impl Values {
         vr: u32,
         initialized: bool,
     ) -> Result<(usize, &Variable), String> {
-        let s = self.table.slot(t, vr).ok_or_else(|| Self::unknown(t, vr))?;
+        let s = self.slot_of(t, vr)?;
         let v = &self.table.vars[self.table.var_of[type_index(t)][s] as usize];
         if !v.settable(initialized) {
             return Err(format!(
@@ -398,20 +402,14 @@ impl Values {
     /// The glue's Real get: fails on the first unknown value reference.
     pub(crate) fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         for (&vr, o) in vrs.iter().zip(out) {
-            *o = self.reals[self
-                .table
-                .slot(VarType::Real, vr)
-                .ok_or_else(|| Self::unknown(VarType::Real, vr))?];
+            *o = self.reals[self.slot_of(VarType::Real, vr)?];
         }
         Ok(())
     }
     /// The glue's Integer get.
     pub(crate) fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> Result<(), String> {
         for (&vr, o) in vrs.iter().zip(out) {
-            *o = self.integers[self
-                .table
-                .slot(VarType::Integer, vr)
-                .ok_or_else(|| Self::unknown(VarType::Integer, vr))?];
+            *o = self.integers[self.slot_of(VarType::Integer, vr)?];
         }
         Ok(())
     }
@@ -422,21 +420,13 @@ impl Values {
         mut put: impl FnMut(usize, bool),
     ) -> Result<(), String> {
         for (i, &vr) in vrs.iter().enumerate() {
-            let s = self
-                .table
-                .slot(VarType::Boolean, vr)
-                .ok_or_else(|| Self::unknown(VarType::Boolean, vr))?;
-            put(i, self.booleans[s]);
+            put(i, self.booleans[self.slot_of(VarType::Boolean, vr)?]);
         }
         Ok(())
     }
     /// The glue's String get, as C strings owned by the storage.
     pub(crate) fn get_cstr(&self, vr: u32) -> Result<&CStr, String> {
-        let s = self
-            .table
-            .slot(VarType::String, vr)
-            .ok_or_else(|| Self::unknown(VarType::String, vr))?;
-        Ok(&self.strings[s])
+        Ok(&self.strings[self.slot_of(VarType::String, vr)?])
     }
 
     /// The values alone, for a serialized FMU state.

@@ -119,6 +119,35 @@ pub enum Start {
     String(String),
 }
 
+/// A Rust type that holds the values of one FMI base type: a parameter's field type.
+pub trait StartValue: Sized {
+    /// The base type.
+    const TYPE: VarType;
+    /// The value of a start of this base type; `None` for another base type.
+    fn from_start(s: &Start) -> Option<Self>;
+    /// As a start.
+    fn into_start(self) -> Start;
+}
+
+macro_rules! start_value {
+    ($($t:ty => $variant:ident),*) => {$(
+        impl StartValue for $t {
+            const TYPE: VarType = VarType::$variant;
+            fn from_start(s: &Start) -> Option<Self> {
+                match s {
+                    Start::$variant(x) => Some(x.clone()),
+                    _ => None,
+                }
+            }
+            fn into_start(self) -> Start {
+                Start::$variant(self)
+            }
+        }
+    )*};
+}
+
+start_value!(f64 => Real, i32 => Integer, bool => Boolean, String => String);
+
 impl Start {
     /// The base type this start value belongs to.
     pub fn var_type(&self) -> VarType {

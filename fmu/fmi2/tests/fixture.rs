@@ -19,10 +19,16 @@ fn load(with_resources: bool) -> Fmu {
     Fmu::load(common::fixture_fmu(with_resources)).unwrap()
 }
 
-fn ready<'a>(fmu: &'a Fmu, k: f64) -> Instance<'a> {
-    let mut i = fmu.instantiate("fixture", false, false).unwrap();
+/// An instance of `fmu` in initialization mode, at time 0, logging when `logging`.
+fn initializing<'a>(fmu: &'a Fmu, name: &str, logging: bool) -> Instance<'a> {
+    let mut i = fmu.instantiate(name, false, logging).unwrap();
     i.setup_experiment(None, 0.0, None).unwrap();
     i.enter_initialization_mode().unwrap();
+    i
+}
+
+fn ready<'a>(fmu: &'a Fmu, k: f64) -> Instance<'a> {
+    let mut i = initializing(fmu, "fixture", false);
     i.set_real(&[K.0], &[k]).unwrap();
     i.exit_initialization_mode().unwrap();
     i
@@ -117,9 +123,7 @@ fn full_lifecycle_matches_the_hand_computation_and_cleans_up() {
 fn resource_uri_reaches_the_model() {
     let fmu = load(false);
     // With logging on: the model's warning is not a failed call, so it is filtered otherwise.
-    let mut i = fmu.instantiate("fixture", false, true).unwrap();
-    i.setup_experiment(None, 0.0, None).unwrap();
-    i.enter_initialization_mode().unwrap();
+    let mut i = initializing(&fmu, "fixture", true);
     i.exit_initialization_mode().unwrap();
     let log = i.take_log();
     assert!(
@@ -132,9 +136,7 @@ fn resource_uri_reaches_the_model() {
 #[test]
 fn outputs_read_in_initialization_mode_are_the_initial_values() {
     let fmu = load(true);
-    let mut i = fmu.instantiate("init", false, false).unwrap();
-    i.setup_experiment(None, 0.0, None).unwrap();
-    i.enter_initialization_mode().unwrap();
+    let mut i = initializing(&fmu, "init", false);
     i.set_string(&[LABEL.0], &["abc"]).unwrap();
     assert_eq!(i.get_string(&[LABEL_OUT.0]).unwrap(), ["abc, \"0\""]);
     // A later set is seen by the next read, and by the model that initialization keeps.
@@ -145,9 +147,7 @@ fn outputs_read_in_initialization_mode_are_the_initial_values() {
     i.do_step(0.0, H).unwrap();
     assert_eq!(i.get_string(&[LABEL_OUT.0]).unwrap(), ["xyz, \"1\""]);
     // Parameters the model refuses make the read an error that says why; the phase stays.
-    let mut j = fmu.instantiate("init-bad", false, false).unwrap();
-    j.setup_experiment(None, 0.0, None).unwrap();
-    j.enter_initialization_mode().unwrap();
+    let mut j = initializing(&fmu, "init-bad", false);
     j.set_string(&[LABEL.0], &[""]).unwrap();
     expect_err(
         j.get_real(&[X.0], &mut [0.0]),
@@ -161,9 +161,7 @@ fn outputs_read_in_initialization_mode_are_the_initial_values() {
 #[test]
 fn a_stop_inside_a_step_reports_the_time_it_reached() {
     let fmu = load(true);
-    let mut i = fmu.instantiate("stop", false, false).unwrap();
-    i.setup_experiment(None, 0.0, None).unwrap();
-    i.enter_initialization_mode().unwrap();
+    let mut i = initializing(&fmu, "stop", false);
     i.set_boolean(&[STOP_AT_LIMIT.0], &[true]).unwrap();
     i.exit_initialization_mode().unwrap();
     i.set_real(&[LIMIT.0, U.0], &[0.25, 1.0]).unwrap();

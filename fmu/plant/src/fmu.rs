@@ -4,8 +4,8 @@
 //! per-period plant, bit for bit.
 
 use fmi2::{
-    BooleanRef, Capabilities, DefaultExperiment, Environment, IntegerRef, Model, ModelInfo,
-    RealRef, StepError, StringRef, Values, Variable,
+    BooleanRef, Capabilities, Environment, IntegerRef, Model, ModelInfo, RealRef, StepError,
+    StringRef, Values, Variable,
 };
 
 use crate::clock::WalkClock;
@@ -118,22 +118,12 @@ impl PlantModel {
 
 impl Model for PlantModel {
     fn info() -> ModelInfo {
-        ModelInfo {
-            name: "NaoPlant".into(),
-            identifier: "NaoPlant".into(),
-            guid: "{0f7d4b2e-6a35-4e8c-b1d9-3c58e2a7f604}".into(),
-            description: "2D kinematic NAO walk and ball: inwalk-kicking, ball-dribbling, and \
-                          the 3D mountain car"
-                .into(),
-            author: "naodrl".into(),
-            version: env!("CARGO_PKG_VERSION").into(),
-            generation_tool: "naodrl".into(),
-            default_experiment: Some(DefaultExperiment {
-                start_time: 0.0,
-                stop_time: 60.0,
-                step_size: 0.2,
-            }),
-        }
+        ModelInfo::naodrl(
+            "NaoPlant",
+            "{0f7d4b2e-6a35-4e8c-b1d9-3c58e2a7f604}",
+            "2D kinematic NAO walk and ball: inwalk-kicking, ball-dribbling, and \
+                          the 3D mountain car",
+        )
     }
 
     fn variables() -> Vec<Variable> {
@@ -184,12 +174,7 @@ impl Model for PlantModel {
         Ok(())
     }
 
-    const CAPABILITIES: Capabilities = Capabilities {
-        variable_step_size: true,
-        get_and_set_state: true,
-        serialize_state: true,
-        only_one_instance_per_process: false,
-    };
+    const CAPABILITIES: Capabilities = Capabilities::FULL;
 
     fn save(&self) -> Result<Vec<u8>, String> {
         let plant = self.plant.snapshot();

@@ -99,7 +99,7 @@ fn real<P: 'static>(
     access: Access<P>,
     field: fn(&mut P) -> &mut f64,
 ) -> Row<PlantConfig> {
-    Row::real(
+    Row::value(
         Variable::real(name, vr)
             .parameter()
             .unit(unit)
@@ -484,7 +484,7 @@ fn table() -> Table<PlantConfig> {
             soccer,
             |s| &mut s.perception,
         ),
-        Row::integer(
+        Row::value(
             Variable::integer("substeps", 4)
                 .parameter()
                 .min(1.0)

@@ -1,7 +1,7 @@
 //! The preset the plant's parameters start from: `task` and `model`, or the `config` string
 //! that replaces them; and the public names of the choices.
 
-use fmi2::items::{items, name};
+use fmi2::items::{name, parse};
 use fmi2::Values;
 
 use crate::fmu::vr::*;
@@ -21,11 +21,7 @@ pub(crate) fn model_items() -> Vec<String> {
 
 /// The preset `task` and `model` choose, replaced by the `config` string when there is one.
 fn preset(v: &Values) -> Result<PlantConfig, String> {
-    let task = items(&Task::ALL)
-        .into_iter()
-        .find(|(n, _)| n == v.item(TASK))
-        .map(|(_, t)| t)
-        .ok_or_else(|| format!("task \"{}\" is not one of its items", v.item(TASK)))?;
+    let task = parse(&Task::ALL, "task", v.item(TASK))?;
     let model = crate::params::variable("model")
         .and_then(|var| v.given(&var))
         .map(|_| v.item(MODEL));
@@ -48,31 +44,28 @@ fn preset(v: &Values) -> Result<PlantConfig, String> {
         }
         return Ok(config);
     }
-    let unknown = |names: &str| {
-        format!(
-            "parameter model: \"{}\" is not a {} model ({names})",
-            model.unwrap_or_default(),
-            name(&task)
-        )
-    };
+    let unknown = |e: String| format!("parameter {e}: the {} models", name(&task));
     Ok(match task {
         Task::Kicking => {
             let m = match model {
-                Some(m) => KickModel::from_name(m).ok_or_else(|| unknown("eq2, authors-2d"))?,
+                Some(m) => parse(&KickModel::ALL, "model", m).map_err(unknown)?,
                 None => KickModel::default(),
             };
             PlantConfig::kicking(m)
         }
         Task::Dribbling => {
             let m = match model {
-                Some(m) => {
-                    DribblingModel::from_name(m).ok_or_else(|| unknown("eq6, authors-2d"))?
-                }
+                Some(m) => parse(&DribblingModel::ALL, "model", m).map_err(unknown)?,
                 None => DribblingModel::default(),
             };
             PlantConfig::with_task(TaskConfig::Dribbling(m.params()))
         }
-        Task::MountainCar3d if model.is_some() => return Err(unknown("none")),
+        Task::MountainCar3d if model.is_some() => {
+            return Err(format!(
+                "parameter model \"{}\": the mountain-car-3d task has no models",
+                model.unwrap_or_default()
+            ))
+        }
         Task::MountainCar3d => {
             PlantConfig::with_task(TaskConfig::MountainCar3d(MountainCarParams::default()))
         }

@@ -50,21 +50,6 @@ impl DribblingModel {
     /// Every value, in the order of the FMU's Enumeration (named by serde).
     pub const ALL: [Self; 2] = [Self::Eq6, Self::Authors2d];
 
-    /// Its name in scenario files and the FMU's `model` parameter.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Eq6 => "eq6",
-            Self::Authors2d => "authors-2d",
-        }
-    }
-
-    /// The model of a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Eq6, Self::Authors2d]
-            .into_iter()
-            .find(|m| m.name() == name)
-    }
-
     /// Its dribbling parameters.
     pub fn params(self) -> DribblingParams {
         let d = DribblingParams::default();

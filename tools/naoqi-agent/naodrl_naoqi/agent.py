@@ -161,6 +161,17 @@ class Agent:
         self.gate.forget_command()
         self.ball = None
 
+    def halt_episode(self, halt, counter, why):
+        """A fall or a chest press: stop where the robot stands and close the episode with a
+        done state; nothing walks until `halt` is cleared."""
+        self.c[counter] += 1
+        self.halt = halt
+        self.stop_walk(why)
+        self.publish(done=True)
+        self.episode += 1
+        self.c["episodes_ended"] += 1
+        self.sent_in_episode = 0
+
     def pose(self):
         """The robot's field pose (mm, mm, rad) from odometry since the episode's start."""
         o = self.robot.odometry()
@@ -174,25 +185,13 @@ class Agent:
         fallen = bool(fall) and fall != self.prev_fall and self.prev_fall is not None
         self.prev_fall = fall
         if fallen and self.halt != "fallen":
-            self.c["falls"] += 1
-            self.halt = "fallen"
-            self.stop_walk("robotHasFallen")
-            self.publish(done=True)
-            self.episode += 1
-            self.c["episodes_ended"] += 1
-            self.sent_in_episode = 0
+            self.halt_episode("fallen", "falls", "robotHasFallen")
         try:
             chest = float(v.get(naoqi.CHEST_KEY) or 0.0)
         except (TypeError, ValueError):
             chest = 0.0
         if chest > 0.5 >= self.prev_chest and self.halt is None:
-            self.c["chest_presses"] += 1
-            self.halt = "chest"
-            self.stop_walk("chest button")
-            self.publish(done=True)
-            self.episode += 1
-            self.c["episodes_ended"] += 1
-            self.sent_in_episode = 0
+            self.halt_episode("chest", "chest_presses", "chest button")
         if self.halt == "chest" and chest <= 0.5:
             self.halt = None
             self.new_episode(v.get(naoqi.START_KEY), ended=False)

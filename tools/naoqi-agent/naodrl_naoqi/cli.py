@@ -40,9 +40,16 @@ def positive(text):
 DESCRIPTION = "The NAOqi agent: naodrl robot's other end on a real NAO (README: On a real NAO)."
 
 
+def module_parser(module, description):
+    """The parser of `python -m naodrl_naoqi.<module>`, its description's lines kept as
+    written (the agent's and the stand-in's are module docstrings)."""
+    return argparse.ArgumentParser(prog=f"python -m naodrl_naoqi.{module}",
+                                   description=description,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def parser():
-    p = argparse.ArgumentParser(prog="python -m naodrl_naoqi.agent", description=DESCRIPTION,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = module_parser("agent", DESCRIPTION)
     a = p.add_argument
     a("--url", default="tcp://nao.local:9559", help="NAOqi's URL")
     a("--robot", required=True, help="robot id: the keys naodrl/robot/<id>/...")

@@ -3,8 +3,9 @@
 - Keys: `naodrl/robot/<id>/state` (robot_state_t, published), `.../cmd/walk`
   (walk_command_t, subscribed), liveliness tokens `.../alive/robot` (declared) and
   `.../alive/bridge` (watched).
-- Payloads are LCM, through the lcm-gen 1.5.3 classes of `controller/link/lcm/*.lcm`
-  committed in `lcmgen/` (a test regenerates them and compares).
+- Payloads are LCM, through the lcm-gen 1.5.3 classes of `controller/link/lcm/*.lcm` that
+  `tools/naoqi-agent/gen-lcm` writes into `lcmgen/` (setup runs it; a test compares them
+  with a fresh generation).
 - The session is naodrl's loopback default (`controller/link/src/session.rs`): a peer that
   listens on the meeting endpoint if it is free, else on a port of its own and connects to
   it; multicast off, multihop gossip on, 1 s lease. `--zenoh-config FILE` replaces it.

@@ -19,7 +19,6 @@ table) is executed by the plant. What the agent sees is only what a NAO would sh
   the agent never calls. It also keeps the time of every motion call, for the timings.
 """
 
-import argparse
 import json
 import math
 import signal
@@ -30,7 +29,7 @@ import time
 import qi
 
 from . import geometry, speeds
-from .cli import exit_without_finalising
+from .cli import exit_without_finalising, module_parser
 from .plant import Plant
 
 CAMERA_HEIGHT_M = 0.459  # NAO's top camera when standing in StandInit
@@ -165,10 +164,14 @@ class World:
                 "walking": self.walk_velocity() != (0.0, 0.0, 0.0), "cmd": self.cmd}
 
 
-class ALMotion:
+class Service:
+    """What every registered service holds: the world, whose lock each call takes."""
+
     def __init__(self, w):
         self.w = w
 
+
+class ALMotion(Service):
     @qi.bind(qi.Void, [qi.Float, qi.Float, qi.Float])
     def moveToward(self, x, y, theta):
         with self.w.lock:
@@ -221,10 +224,7 @@ class ALMotion:
             return list(self.w.vel)
 
 
-class ALMemory:
-    def __init__(self, w):
-        self.w = w
-
+class ALMemory(Service):
     @qi.bind(qi.Dynamic, [qi.String])
     def getData(self, key):
         with self.w.lock:
@@ -243,10 +243,7 @@ class ALMemory:
             self.w.memory[key] = value
 
 
-class ALRobotPosture:
-    def __init__(self, w):
-        self.w = w
-
+class ALRobotPosture(Service):
     @qi.bind(qi.Bool, [qi.String, qi.Float])
     def goToPosture(self, name, speed):
         with self.w.lock:
@@ -263,10 +260,7 @@ class ALRobotPosture:
             return "LyingBack" if self.w.fallen else "Standing"
 
 
-class ALRedBallDetection:
-    def __init__(self, w):
-        self.w = w
-
+class ALRedBallDetection(Service):
     @qi.bind(qi.Void, [qi.String, qi.Int32, qi.Float])
     def subscribe(self, name, period, precision):
         with self.w.lock:
@@ -278,11 +272,8 @@ class ALRedBallDetection:
             self.w.subscribers.discard(name)
 
 
-class NaodrlStandIn:
+class NaodrlStandIn(Service):
     """The test's handle: what happens to the robot from outside, and what it saw."""
-
-    def __init__(self, w):
-        self.w = w
 
     @qi.bind(qi.Float)
     def fall(self):
@@ -309,8 +300,7 @@ class NaodrlStandIn:
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="python -m naodrl_naoqi.standin", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = module_parser("standin", __doc__)
     a = p.add_argument
     a("--listen", default="tcp://127.0.0.1:9559", help="where to listen (loopback)")
     a("--fmu", required=True, help="NaoPlant.fmu")

@@ -57,7 +57,7 @@ pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
         keys::state(&args.robot)?,
         keys::walk_command(&args.robot)?,
     );
-    let cause = stopper.wait();
+    let cause = fmi2::items::name(&stopper.wait());
     let stats = bridge.stop_with_zero();
     eprintln!(
         "{who}: stopping ({cause}): zero command sent; {} states accepted, {} commands",
@@ -76,7 +76,7 @@ pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
             "scheme": scheme,
             "learning": online.controller().learning(),
             "episode": online.controller().episode(),
-            "stop": cause.name(),
+            "stop": cause,
             "bridge": stats,
             "policy": online.counters(),
             "judge": online.judge().map(|j| serde_json::json!({

@@ -61,7 +61,7 @@ pub fn record(
     let session = open_session(None, zenoh_config)?;
     let recorder = link::recorder::Recorder::start(&session, out, key)?;
     eprintln!("naodrl record: {key} -> {}", out.display());
-    let cause = stopper.wait();
+    let cause = fmi2::items::name(&stopper.wait());
     let n = recorder.finish()?;
     session.close()?;
     eprintln!("naodrl record: stopped ({cause}), {n} events");

@@ -381,6 +381,7 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         }
         send(&mut emu, &mut outbound, now)?;
     };
+    let cause = fmi2::items::name(&cause);
     let c = emu.counters();
     eprintln!(
         "{who}: stopping ({cause}): {} episodes, {} goals, {} steps",
@@ -393,7 +394,7 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         value["seed"] = args.seed.into();
         value["session"] = emu.session().into();
         value["clock_skew_s"] = args.clock_skew.into();
-        value["stop"] = cause.name().into();
+        value["stop"] = cause.into();
         value["impair_commands"] = serde_json::to_value(inbound.stats())?;
         value["impair_states"] = serde_json::to_value(outbound.stats())?;
         value["bridge_presence"] = serde_json::json!({"appeared": bridge_presence.appeared(), "left": bridge_presence.left()});

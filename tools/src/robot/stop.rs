@@ -10,8 +10,10 @@ use std::time::{Duration, Instant};
 static SIGNALLED: AtomicBool = AtomicBool::new(false);
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
 
-/// Why a command stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Why a command stopped; its serde name (`fmi2::items::name`) is what the stats files and
+/// the log lines say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum StopCause {
     /// SIGINT or SIGTERM.
     Signal,
@@ -19,23 +21,6 @@ pub enum StopCause {
     Duration,
     /// The command finished its work (e.g. `--episodes`).
     Done,
-}
-
-impl StopCause {
-    /// The name written into stats files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Signal => "signal",
-            Self::Duration => "duration",
-            Self::Done => "done",
-        }
-    }
-}
-
-impl std::fmt::Display for StopCause {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
 }
 
 /// Watches the signal flag and a deadline.

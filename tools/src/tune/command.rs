@@ -112,12 +112,7 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reading {}", args.scenario.display()))?;
     let scenario =
         Scenario::parse(&text).with_context(|| format!("scenario {}", args.scenario.display()))?;
-    scenario.select(std::slice::from_ref(&args.scheme))?;
-    let scheme = scenario
-        .schemes
-        .iter()
-        .position(|s| s.name == args.scheme)
-        .context("a selected scheme is in the scenario")?;
+    let scheme = scenario.scheme_index(&args.scheme)?;
     if args.params.is_empty() || args.runs == 0 || args.episodes == Some(0) {
         bail!("tune needs at least one parameter, runs > 0 and episodes > 0");
     }
@@ -263,11 +258,7 @@ mod tests {
     #[test]
     fn dimensions_come_from_the_scheme_and_the_variable_table() {
         let (_, s) = kicking();
-        let neash = s
-            .schemes
-            .iter()
-            .position(|x| x.name == "NeASh-SrcHQ")
-            .unwrap();
+        let neash = s.scheme_index("NeASh-SrcHQ").unwrap();
         let dec = dimension(&s, neash, "dec").unwrap();
         assert_eq!(
             (dec.start, dec.kind, dec.min),
@@ -290,7 +281,7 @@ mod tests {
     fn an_unnamed_parameter_starts_at_the_scheme_s_preset() {
         let (_, mut s) = kicking();
         for (name, dec, rho) in [("NeASh-SrcLQ", 12.0, 16.0), ("CoSh-SrcHQ", 19.0, 25.0)] {
-            let k = s.schemes.iter().position(|x| x.name == name).unwrap();
+            let k = s.scheme_index(name).unwrap();
             s.schemes[k].params.remove("dec");
             s.schemes[k].params.remove("neash_rho");
             assert_eq!(dimension(&s, k, "dec").unwrap().start, dec, "{name}");
@@ -301,11 +292,7 @@ mod tests {
     #[test]
     fn the_tuned_scenario_changes_only_the_tuned_scheme() {
         let (_, s) = kicking();
-        let neash = s
-            .schemes
-            .iter()
-            .position(|x| x.name == "NeASh-SrcHQ")
-            .unwrap();
+        let neash = s.scheme_index("NeASh-SrcHQ").unwrap();
         let dims = [
             dimension(&s, neash, "dec").unwrap(),
             dimension(&s, neash, "neash_rho").unwrap(),

@@ -363,23 +363,11 @@ impl Kicking {
         field: &FieldParams,
         rng: &mut R,
     ) -> TaskStep {
-        // The push's own period learns; the periods of the roll after it do not.
-        let rolled = self.roll.is_some();
-        let mut s = self.advance(action, p, m, field, rng);
-        s.rolling = rolled && s.end.is_none();
-        s
-    }
-
-    fn advance<R: Rng>(
-        &mut self,
-        action: [f64; 3],
-        p: &KickingParams,
-        m: Models<'_>,
-        field: &FieldParams,
-        rng: &mut R,
-    ) -> TaskStep {
         if let Some(roll) = self.roll {
-            return roll::period(self, roll, p, m, field, rng);
+            // The push's own period learns; the periods of the roll after it do not.
+            let mut s = roll::period(self, roll, p, m, field, rng);
+            s.rolling = s.end.is_none();
+            return s;
         }
         let w = &mut self.world;
         if let Some(pushed) = w.advance(action, m, Contact::Kick, rng) {

@@ -142,21 +142,6 @@ impl KickModel {
     /// Every value, in the order of the FMU's Enumeration (named by serde).
     pub const ALL: [Self; 2] = [Self::Eq2, Self::Authors2d];
 
-    /// Its name in scenario files and the FMU's `model` parameter.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Eq2 => "eq2",
-            Self::Authors2d => "authors-2d",
-        }
-    }
-
-    /// The model of a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Eq2, Self::Authors2d]
-            .into_iter()
-            .find(|m| m.name() == name)
-    }
-
     /// Its kicking parameters.
     pub fn params(self) -> KickingParams {
         match self {
