@@ -20,6 +20,7 @@ use anyhow::{anyhow, bail, Context};
 use fmi2::{Slave, VarType};
 
 use crate::scenario::Value;
+use nao_plant::{DribblingIndices, EndCause, EpisodeOutcome, Task};
 
 /// Name -> (value reference, type) of one model's variables, and the items of its
 /// Enumeration variables (so that `scheme = "NeASh"` sets the item's Integer value).
@@ -216,23 +217,12 @@ impl Wiring {
     }
 }
 
-/// What the plant reported at the end of an episode, with the controller's schedule.
+/// An episode's end as the loop saw it: the plant's outcome, read back from its outputs, and
+/// the controller's schedule during the episode.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EpisodeEnd {
-    /// Steps of the episode.
-    pub steps: u32,
-    /// Mean return over the agents.
-    pub ret: f64,
-    /// End cause code of the plant (see `nao_plant::EndCause`).
-    pub end_cause: i32,
-    /// The ball went in (kicking).
-    pub goal: bool,
-    /// %S_Fmax (dribbling).
-    pub speed_pct: f64,
-    /// %T_FS (dribbling).
-    pub fault_pct: f64,
-    /// Fitness F (dribbling).
-    pub fitness: f64,
+pub struct EndedEpisode {
+    /// The plant's account of the episode.
+    pub outcome: EpisodeOutcome,
     /// Exploration probability during the episode.
     pub epsilon: f64,
     /// Transfer probability during the episode.
@@ -260,6 +250,8 @@ pub struct Loop<C, P> {
     /// The plant slave.
     pub plant: P,
     wiring: Wiring,
+    /// The plant runs the dribbling task: its dribbling indices are part of an outcome.
+    dribbling: bool,
     step_size: f64,
     /// Communication steps taken so far.
     pub steps: u64,
@@ -274,10 +266,16 @@ impl<C: Slave, P: Slave> Loop<C, P> {
         pvars: &VarMap,
         step_size: f64,
     ) -> anyhow::Result<Self> {
+        let mut plant = plant;
+        let mut task = [0];
+        plant.get_integer(&[pvars.vr("task", VarType::Integer)?], &mut task)?;
+        let dribbling =
+            task[0] == pvars.item_value("task", &fmi2::items::name(&Task::Dribbling))?;
         Ok(Loop {
             controller,
             plant,
             wiring: Wiring::new(cvars, pvars)?,
+            dribbling,
             step_size,
             steps: 0,
         })
@@ -298,7 +296,7 @@ impl<C: Slave, P: Slave> Loop<C, P> {
         &mut self,
         sig: &mut StepSignals,
         last: bool,
-    ) -> anyhow::Result<Option<EpisodeEnd>> {
+    ) -> anyhow::Result<Option<EndedEpisode>> {
         let w = &self.wiring;
         let t = self.steps as f64 * self.step_size;
         self.plant.get_real(&w.plant_obs, &mut sig.signals)?;
@@ -316,14 +314,22 @@ impl<C: Slave, P: Slave> Loop<C, P> {
             self.plant.get_integer(&w.plant_ep_ints, &mut ints)?;
             self.plant.get_boolean(&[w.plant_goal], &mut goal)?;
             self.controller.get_real(&w.ctrl_diag, &mut diag)?;
-            Some(EpisodeEnd {
-                steps: ints[0].max(0) as u32,
-                ret: reals[0],
-                end_cause: ints[1],
-                goal: goal[0],
-                speed_pct: reals[1],
-                fault_pct: reals[2],
+            let end = EndCause::from_code(ints[1])
+                .with_context(|| format!("the plant's end_cause {} is no end cause", ints[1]))?;
+            let dribbling = self.dribbling.then_some(DribblingIndices {
+                s_fmax_pct: reals[1],
+                t_fs_pct: reals[2],
                 fitness: reals[3],
+            });
+            let outcome = EpisodeOutcome {
+                steps: ints[0].max(0) as u64,
+                mean_return: reals[0],
+                end,
+                goal: goal[0],
+                dribbling,
+            };
+            Some(EndedEpisode {
+                outcome,
                 epsilon: diag[0],
                 beta: diag[1],
             })

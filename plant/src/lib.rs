@@ -19,7 +19,8 @@
 //! - [`TaskConfig`]: [`KickingParams`] (inwalk kicking, Eq. 2), [`DribblingParams`] (ball
 //!   dribbling, Eq. 6) or [`MountainCarParams`] (3D mountain car, the learners' check).
 //! - [`WalkParams`], [`RealismParams`], [`SoccerParams`], [`FieldParams`]: the models.
-//! - [`EpisodeMetrics`] and [`EndCause`]: what the runner logs per episode.
+//! - [`EpisodeOutcome`] (in [`EpisodeMetrics`]) and [`EndCause`]: how an episode ended, the
+//!   one record of it that the FMU, the runner and robot-sim pass on.
 //! - [`Plant::snapshot`] / [`Plant::restore`]: the full state, for bit-identical continuation.
 //! - The model pieces are public for the robot emulator: [`Walk`], [`Ball`], [`Observation`].
 //!
@@ -37,8 +38,8 @@
 //!     plant.step(&[120.0, 0.0, gamma]);
 //! }
 //! let m = plant.last_metrics().unwrap();
-//! assert_ne!(m.end, EndCause::Running);
-//! assert_eq!(m.goal, m.end == EndCause::Goal);
+//! assert_ne!(m.outcome.end, EndCause::Running);
+//! assert_eq!(m.outcome.goal, m.outcome.end == EndCause::Goal);
 //! // The next step starts episode 1.
 //! plant.step(&[0.0; 3]);
 //! assert_eq!((plant.episode(), plant.output().done), (1, false));
@@ -59,7 +60,7 @@ mod walk;
 pub use ball::{push, Ball, Push};
 pub use config::{ConfigError, PlantConfig, Task, TaskConfig};
 pub use field::{heading_deg, unit_deg, wrap_deg, BallPath, FieldParams};
-pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics};
+pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics, EpisodeOutcome};
 pub use observe::{pose_for, Observation};
 pub use params::{
     PerceptionNoise, PushHeading, PushReference, RealismParams, SoccerParams, SpeedNoise,

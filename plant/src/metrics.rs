@@ -1,6 +1,9 @@
-//! Per-episode metrics ([`EpisodeMetrics`]) and the end causes ([`EndCause`]).
+//! How an episode ended ([`EpisodeOutcome`], within the plant's [`EpisodeMetrics`]) and the
+//! end causes ([`EndCause`]).
 
 use serde::{Deserialize, Serialize};
+
+use crate::Task;
 
 /// Why an episode ended. The names and integer codes are stable (FMU outputs, logs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -91,27 +94,67 @@ pub struct DribblingIndices {
     pub fitness: f64,
 }
 
-/// What the runner logs for one finished episode.
+/// How an episode ended: the one record of an episode's end. The plant makes it, the plant
+/// FMU's outputs carry it (`episode_steps`, `episode_return`, `end_cause`, `goal`, the
+/// dribbling indices), the master reads it back from them and the runner writes it as a row
+/// of `episodes.csv`; robot-sim reports it per episode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeOutcome {
+    /// Plant steps taken in the episode (actions executed; the terminal step included).
+    pub steps: u64,
+    /// Mean of the agents' undiscounted returns.
+    pub mean_return: f64,
+    /// Why the episode ended.
+    pub end: EndCause,
+    /// Kicking: a goal was scored (`end` is [`EndCause::Goal`]).
+    pub goal: bool,
+    /// Dribbling indices (None for the other tasks).
+    pub dribbling: Option<DribblingIndices>,
+}
+
+impl EpisodeOutcome {
+    /// The outcome of an episode that ended by `end`.
+    pub fn new(
+        steps: u64,
+        mean_return: f64,
+        end: EndCause,
+        dribbling: Option<DribblingIndices>,
+    ) -> Self {
+        Self {
+            steps,
+            mean_return,
+            end,
+            goal: end == EndCause::Goal,
+            dribbling,
+        }
+    }
+
+    /// The episode's value of its task's metric: 100 for a goal and 0 otherwise (kicking: its
+    /// windowed mean is Eq. 4's scored goal rate), the fitness F (dribbling), the steps (the
+    /// mountain car).
+    pub fn metric(&self, task: Task) -> f64 {
+        match task {
+            Task::Kicking => 100.0 * f64::from(u8::from(self.goal)),
+            Task::Dribbling => self.dribbling.map_or(f64::NAN, |d| d.fitness),
+            Task::MountainCar3d => self.steps as f64,
+        }
+    }
+}
+
+/// What the plant logs for one finished episode: its outcome, and the per-agent returns.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
     /// Episode index (0 for the first episode of a plant).
     pub episode: u64,
-    /// Plant steps taken in the episode (actions executed; the terminal step included).
-    pub steps: u64,
     /// Episode time in s (steps times the control period).
     pub duration: f64,
     /// Undiscounted return per agent (entries past `n_agents` are 0).
     pub returns: [f64; 3],
     /// Number of agents.
     pub n_agents: usize,
-    /// Mean of the agents' returns.
-    pub mean_return: f64,
-    /// Why the episode ended.
-    pub end: EndCause,
-    /// Kicking: a goal was scored.
-    pub goal: bool,
-    /// Dribbling indices (None for the other tasks).
-    pub dribbling: Option<DribblingIndices>,
+    /// How it ended.
+    #[serde(flatten)]
+    pub outcome: EpisodeOutcome,
 }
 
 /// Running sums of the episode being played.

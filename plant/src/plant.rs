@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, PlantConfig, TaskConfig};
-use crate::metrics::{Accumulator, EndCause, EpisodeMetrics};
+use crate::metrics::{Accumulator, EndCause, EpisodeMetrics, EpisodeOutcome};
 use crate::soccer::{Models, SoccerWorld};
 use crate::tasks::{Dribbling, Kicking, MountainCar, MountainCarParams, TaskStep};
 
@@ -316,16 +316,13 @@ impl Plant {
             TaskConfig::Dribbling(p) => Some(self.acc.dribbling(p.soccer.action_max[0])),
             _ => None,
         };
+        let mean_return = returns[..n].iter().sum::<f64>() / n as f64;
         EpisodeMetrics {
             episode: self.episode,
-            steps: self.acc.steps,
             duration,
             returns,
             n_agents: n,
-            mean_return: returns[..n].iter().sum::<f64>() / n as f64,
-            end,
-            goal: end == EndCause::Goal,
-            dribbling,
+            outcome: EpisodeOutcome::new(self.acc.steps, mean_return, end, dribbling),
         }
     }
 

@@ -56,7 +56,11 @@ fn goal_wide_and_short_pushes() {
     );
     assert_eq!(o.rewards[0], o.rewards[2]);
     let m = *plant.last_metrics().unwrap();
-    assert!(m.goal && m.end == EndCause::Goal && m.steps == (o.time / 0.2).round() as u64);
+    assert!(
+        m.outcome.goal
+            && m.outcome.end == EndCause::Goal
+            && m.outcome.steps == (o.time / 0.2).round() as u64
+    );
     match plant.world() {
         WorldView::Soccer {
             ball,
@@ -124,10 +128,10 @@ fn kicking_end_conditions() {
     let o = run_until_done(&mut plant, 2000, |_| [0.0; 3]);
     assert_eq!(o.end, EndCause::Timeout);
     assert!(o.truncated, "a time limit bootstraps");
-    assert_eq!(plant.last_metrics().unwrap().steps, 1000);
+    assert_eq!(plant.last_metrics().unwrap().outcome.steps, 1000);
     assert!((o.time - 200.0).abs() < 1e-9);
     let r = -(1000.0 / 2000.0);
-    assert!((plant.last_metrics().unwrap().mean_return - 1000.0 * r).abs() < 1000.0 * 0.01);
+    assert!((plant.last_metrics().unwrap().outcome.mean_return - 1000.0 * r).abs() < 1000.0 * 0.01);
     // Gamma limit: turning on the spot at 30 deg/s until the ball is behind 120 deg.
     let mut plant = kicking(KickingParams::default());
     place(&mut plant, 1000.0, 0.0, 0.0);
@@ -171,7 +175,7 @@ fn dribbling_end_conditions_and_indices() {
     let o = run_until_done(&mut plant, 2000, |_| [0.0; 3]);
     assert_eq!(o.end, EndCause::Timeout);
     assert_eq!(o.rewards, [-1.0, 1.0, 1.0]);
-    let d = plant.last_metrics().unwrap().dribbling.unwrap();
+    let d = plant.last_metrics().unwrap().outcome.dribbling.unwrap();
     assert_eq!((d.s_fmax_pct, d.t_fs_pct, d.fitness), (0.0, 0.0, 50.0));
     // Target reached: walking straight, the ball is pushed again and again up the field.
     let mut plant = dribbling();
@@ -179,7 +183,7 @@ fn dribbling_end_conditions_and_indices() {
     let o = run_until_done(&mut plant, 1000, |[_, g, ..]| [100.0, 0.0, g]);
     assert_eq!(o.end, EndCause::TargetReached);
     let m = plant.last_metrics().unwrap();
-    let d = m.dribbling.unwrap();
+    let d = m.outcome.dribbling.unwrap();
     assert!(d.s_fmax_pct > 90.0 && d.s_fmax_pct <= 100.0, "{d:?}");
     assert!((d.fitness - ((100.0 - d.s_fmax_pct) + d.t_fs_pct) / 2.0).abs() < 1e-12);
     // Ball out: pushing the ball over the touch line.
@@ -221,10 +225,14 @@ fn mountain_car_pumping_reaches_the_goal_and_zero_does_not() {
     });
     assert_eq!(o.end, EndCause::BothAtGoal);
     let m = plant.last_metrics().unwrap();
-    assert!(m.steps < 400, "{}", m.steps);
+    assert!(m.outcome.steps < 400, "{}", m.outcome.steps);
     // Each agent pays -1 per step short of its goal; the last step finds both there.
     for r in &m.returns[..2] {
-        assert!(*r >= -(m.steps as f64 - 1.0) && *r < 0.0, "{:?}", m.returns);
+        assert!(
+            *r >= -(m.outcome.steps as f64 - 1.0) && *r < 0.0,
+            "{:?}",
+            m.returns
+        );
     }
     // Only x pumps: x reaches its goal and earns 0 from then on; y stays in the valley.
     let mut plant = Plant::new(cfg, 0).unwrap();
@@ -233,7 +241,7 @@ fn mountain_car_pumping_reaches_the_goal_and_zero_does_not() {
     });
     assert_eq!(o.end, EndCause::StepLimit);
     let m = plant.last_metrics().unwrap();
-    assert_eq!(m.steps, 5000);
+    assert_eq!(m.outcome.steps, 5000);
     assert!(m.returns[0] > -400.0);
     // The limit truncates the task (the learners bootstrap): y, still short of its goal,
     // gets the plain -1 to the end; x, at its goal, 0.

@@ -28,16 +28,23 @@ fn rate(ms: &[EpisodeMetrics], pred: impl Fn(&EpisodeMetrics) -> bool) -> f64 {
 fn on_the_eq2_plant_both_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
     let hq = run(PlantConfig::default(), 1, 1000, LinearSource::kicking_hq());
     let lq = run(PlantConfig::default(), 1, 1000, LinearSource::kicking_lq());
-    let pushed =
-        |m: &EpisodeMetrics| matches!(m.end, EndCause::Goal | EndCause::Wide | EndCause::Stopped);
+    let pushed = |m: &EpisodeMetrics| {
+        matches!(
+            m.outcome.end,
+            EndCause::Goal | EndCause::Wide | EndCause::Stopped
+        )
+    };
     assert_eq!(rate(&hq, pushed), 1.0);
     assert_eq!(rate(&lq, pushed), 1.0);
-    let (g_hq, g_lq) = (rate(&hq, |m| m.goal), rate(&lq, |m| m.goal));
+    let (g_hq, g_lq) = (rate(&hq, |m| m.outcome.goal), rate(&lq, |m| m.outcome.goal));
     // 2000-episode figures at seed 1: HQ 23.5 +- 0.9 %, LQ 20.3 +- 0.9 % (paper: HQ ~20 %).
     assert!((0.18..0.30).contains(&g_hq), "HQ {g_hq}");
     assert!((0.14..0.27).contains(&g_lq), "LQ {g_lq}");
     // LQ sends more balls wide (it hardly aligns near the ball).
-    assert!(rate(&lq, |m| m.end == EndCause::Wide) > 3.0 * rate(&hq, |m| m.end == EndCause::Wide));
+    assert!(
+        rate(&lq, |m| m.outcome.end == EndCause::Wide)
+            > 3.0 * rate(&hq, |m| m.outcome.end == EndCause::Wide)
+    );
 }
 
 #[test]
@@ -46,12 +53,12 @@ fn dribbling_source_fitness() {
     let ms = run(cfg, 1, 1000, LinearSource::dribbling());
     let f: Vec<f64> = ms
         .iter()
-        .map(|m| m.dribbling.expect("dribbling indices").fitness)
+        .map(|m| m.outcome.dribbling.expect("dribbling indices").fitness)
         .collect();
     let mean = f.iter().sum::<f64>() / f.len() as f64;
     // 2000 episodes at seed 1: F 14.0 +- 0.2 % (paper, SimRobot 3D: about 45 %).
     assert!((10.0..20.0).contains(&mean), "F {mean}");
-    assert!(rate(&ms, |m| m.end == EndCause::TargetReached) > 0.9);
+    assert!(rate(&ms, |m| m.outcome.end == EndCause::TargetReached) > 0.9);
 }
 
 #[test]
@@ -59,15 +66,19 @@ fn on_the_authors_plant_hq_scores_as_in_their_simulator_and_lq_only_reaches_the_
     let cfg = PlantConfig::kicking(KickModel::Authors2d);
     let hq = run(cfg, 1, 1000, LinearSource::kicking_hq());
     let lq = run(cfg, 1, 1000, LinearSource::kicking_lq());
-    let stopped = |m: &EpisodeMetrics| m.end == EndCause::Stopped;
+    let stopped = |m: &EpisodeMetrics| m.outcome.end == EndCause::Stopped;
     // HQ's continuous velocity scores 12 of the authors' 50 noise-free starts in their own
     // simulator (reference data, `hq-continuous-episodes.csv`: 24 % +- 6 %): our drawn
     // starts fall within two of its standard errors; every other episode stops short. LQ
     // pushes every ball and scores none (the paper: "tuned only for achieving the ball").
-    let g_hq = rate(&hq, |m| m.goal);
+    let g_hq = rate(&hq, |m| m.outcome.goal);
     eprintln!("HQ continuous on authors-2d: {g_hq}");
     assert!((0.12..0.36).contains(&g_hq), "HQ {g_hq}");
-    assert_eq!(rate(&hq, |m| m.goal || stopped(m)), 1.0);
-    assert!(rate(&lq, |m| m.goal) < 0.02, "LQ {}", rate(&lq, |m| m.goal));
-    assert_eq!(rate(&lq, |m| m.goal || stopped(m)), 1.0);
+    assert_eq!(rate(&hq, |m| m.outcome.goal || stopped(m)), 1.0);
+    assert!(
+        rate(&lq, |m| m.outcome.goal) < 0.02,
+        "LQ {}",
+        rate(&lq, |m| m.outcome.goal)
+    );
+    assert_eq!(rate(&lq, |m| m.outcome.goal || stopped(m)), 1.0);
 }

@@ -5,13 +5,13 @@ use std::path::Path;
 use anyhow::Context as _;
 use drl_controller::ControllerModel;
 use fmi2::{Fmu, Model, NativeInstance, Slave};
-use nao_plant::{EndCause, Task};
+use nao_plant::Task;
 use plant_fmu::PlantModel;
 
 use super::checkpoint::Checkpoint;
 use super::Plan;
 use crate::args::Via;
-use crate::master::{initialize, EpisodeEnd, Loop, StepSignals, VarMap};
+use crate::master::{initialize, EndedEpisode, Loop, StepSignals, VarMap};
 use crate::report::EpisodeRecord;
 use crate::scenario::Value;
 
@@ -288,31 +288,22 @@ fn record(
     scheme: &crate::scenario::SchemeSpec,
     job: &Job,
     episode: usize,
-    end: &EpisodeEnd,
+    end: &EndedEpisode,
 ) -> EpisodeRecord {
-    let (goal, dribbling, metric) = match plan.scenario.task {
-        Task::Kicking => (Some(end.goal), None, 100.0 * f64::from(u8::from(end.goal))),
-        Task::Dribbling => (
-            None,
-            Some((end.speed_pct, end.fault_pct, end.fitness)),
-            end.fitness,
-        ),
-        Task::MountainCar3d => (None, None, f64::from(end.steps)),
-    };
+    let o = &end.outcome;
+    let task = plan.scenario.task;
     EpisodeRecord {
         scheme: scheme.name.clone(),
         run: job.run as u32,
         episode: episode as u32,
-        ret: end.ret,
-        steps: end.steps,
-        end_cause: EndCause::from_code(end.end_cause)
-            .map_or("unknown", EndCause::name)
-            .to_owned(),
-        goal,
-        speed_pct: dribbling.map(|d| d.0),
-        fault_pct: dribbling.map(|d| d.1),
-        fitness: dribbling.map(|d| d.2),
-        metric,
+        ret: o.mean_return,
+        steps: o.steps as u32,
+        end_cause: o.end.name().to_owned(),
+        goal: (task == Task::Kicking).then_some(o.goal),
+        speed_pct: o.dribbling.map(|d| d.s_fmax_pct),
+        fault_pct: o.dribbling.map(|d| d.t_fs_pct),
+        fitness: o.dribbling.map(|d| d.fitness),
+        metric: o.metric(task),
         epsilon: end.epsilon,
         beta: end.beta,
     }

@@ -102,7 +102,7 @@ impl PlantModel {
                 v.set_real(ROBOT[1], position[1]);
             }
         }
-        if let Some(m) = self.plant.last_metrics() {
+        if let Some(m) = self.plant.last_metrics().map(|m| m.outcome) {
             v.set_integer(EPISODE_STEPS, m.steps.min(i32::MAX as u64) as i32);
             v.set_integer(END_CAUSE, m.end.code());
             v.set_real(EPISODE_RETURN, m.mean_return);

@@ -134,7 +134,7 @@ impl Emulator {
         if out.done {
             if let Some(m) = self.plant.last_metrics() {
                 self.counters.episodes += 1;
-                self.counters.goals += u64::from(m.goal);
+                self.counters.goals += u64::from(m.outcome.goal);
                 self.episodes.push(*m);
             }
         }
