@@ -64,7 +64,7 @@ pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics, EpisodeOutcome};
 pub use observe::{pose_for, Observation};
 pub use params::{
     PerceptionNoise, PushHeading, PushReference, RealismParams, SoccerParams, SpeedNoise,
-    WalkParams,
+    WalkParams, WalkRange,
 };
 pub use plant::{Plant, SnapshotError, StartError, StepOutput, WorldView};
 pub use tasks::{

@@ -153,7 +153,6 @@ pub struct EpisodeMetrics {
     /// Number of agents.
     pub n_agents: usize,
     /// How it ended.
-    #[serde(flatten)]
     pub outcome: EpisodeOutcome,
 }
 

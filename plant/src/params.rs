@@ -133,6 +133,31 @@ impl RealismParams {
     }
 }
 
+/// The range of the walk command `[vx mm/s, vy mm/s, vtheta deg/s]` of a soccer task: the one
+/// definition of the walk's limits. The plant's walk clamps its command into it, the
+/// learners' action sets span it (`drl::presets`), and the robot bridge clamps to the
+/// range of the policy's action sets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkRange {
+    /// Smallest command per component.
+    pub min: [f64; 3],
+    /// Largest command per component.
+    pub max: [f64; 3],
+}
+
+impl WalkRange {
+    /// In-walk kicking (the notes): vx 0..120 mm/s, vy -70..70 mm/s, vtheta -30..30 deg/s.
+    pub const KICKING: WalkRange = WalkRange {
+        min: [0.0, -70.0, -30.0],
+        max: [120.0, 70.0, 30.0],
+    };
+    /// Ball dribbling (the notes): vx 0..100 mm/s, vy -40..40 mm/s, vtheta -40..40 deg/s.
+    pub const DRIBBLING: WalkRange = WalkRange {
+        min: [0.0, -40.0, -40.0],
+        max: [100.0, 40.0, 40.0],
+    };
+}
+
 /// The walk limits, the ball and the push of one soccer task (kicking or dribbling).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -259,8 +284,8 @@ impl SpeedNoise {
 impl Default for SoccerParams {
     fn default() -> Self {
         Self {
-            action_min: [0.0, -70.0, -30.0],
-            action_max: [120.0, 70.0, 30.0],
+            action_min: WalkRange::KICKING.min,
+            action_max: WalkRange::KICKING.max,
             rate_limit: [40.0, 70.0 / 3.0, 10.0],
             ball_decel: 750.0,
             push_radius: 50.0,
@@ -283,8 +308,8 @@ impl SoccerParams {
     /// The ball-dribbling defaults of the notes (walk limits, Fr 150, radius 30, NOISE 0.1).
     pub fn dribbling() -> Self {
         Self {
-            action_min: [0.0, -40.0, -40.0],
-            action_max: [100.0, 40.0, 40.0],
+            action_min: WalkRange::DRIBBLING.min,
+            action_max: WalkRange::DRIBBLING.max,
             rate_limit: [100.0 / 3.0, 40.0 / 3.0, 20.0],
             ball_decel: 150.0,
             push_radius: 30.0,

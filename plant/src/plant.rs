@@ -148,7 +148,7 @@ impl RngState {
 const SNAPSHOT: Format = Format {
     name: "plant snapshot",
     magic: *b"NAODRLPS",
-    version: 4,
+    version: 5,
 };
 
 #[derive(Serialize, Deserialize)]

@@ -24,6 +24,7 @@ use crate::features::{Axis, FeatureConfig, TabularConfig};
 use crate::sarsa::SarsaParams;
 use crate::schedule::Decay;
 use crate::source::LinearSource;
+use nao_plant::WalkRange;
 
 /// Which kicking source (and Table 1 row) to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -84,13 +85,15 @@ fn initial_q(scheme: Scheme, gamma: f64) -> f64 {
     }
 }
 
-/// The kicking actions: vx 0..120 mm/s x 16, vy -70..70 mm/s x 15, vtheta -30..30 deg/s x 17.
+/// The kicking actions: the kicking walk's range, vx 0..120 mm/s x 16, vy -70..70 mm/s x 15,
+/// vtheta -30..30 deg/s x 17.
 pub fn kicking_actions() -> [ActionSet; 3] {
-    [
-        ActionSet::new(0.0, 120.0, 16),
-        ActionSet::new(-70.0, 70.0, 15),
-        ActionSet::new(-30.0, 30.0, 17),
-    ]
+    spanning(&WalkRange::KICKING, [16, 15, 17])
+}
+
+/// One action set a component, each spanning the walk's range with `counts` actions.
+fn spanning(range: &WalkRange, counts: [usize; 3]) -> [ActionSet; 3] {
+    std::array::from_fn(|i| ActionSet::new(range.min[i], range.max[i], counts[i]))
 }
 
 /// The kicking RBF grid over `[rho, gamma, phi]` (2145 features).
@@ -169,34 +172,15 @@ pub fn dribbling(scheme: Scheme, kind: FeatureKind) -> ControllerConfig {
     let full = axes(&[rho_ax, gamma_ax, phi_ax]);
     let angles = axes(&[gamma_ax, phi_ax]);
     let sarsa = SarsaParams::default();
+    // The dribbling walk's range, 17 actions a component.
+    let [ax, ay, at] = spanning(&WalkRange::DRIBBLING, [17; 3]);
     ControllerConfig {
         scheme,
         obs_len: 4,
         agents: vec![
-            agent(
-                "vx",
-                &[0, 1, 2],
-                &full,
-                ActionSet::new(0.0, 100.0, 17),
-                sarsa,
-                rho,
-            ),
-            agent(
-                "vy",
-                &[1, 2],
-                &angles,
-                ActionSet::new(-40.0, 40.0, 17),
-                sarsa,
-                rho,
-            ),
-            agent(
-                "vtheta",
-                &[1, 2],
-                &angles,
-                ActionSet::new(-40.0, 40.0, 17),
-                sarsa,
-                rho,
-            ),
+            agent("vx", &[0, 1, 2], &full, ax, sarsa, rho),
+            agent("vy", &[1, 2], &angles, ay, sarsa, rho),
+            agent("vtheta", &[1, 2], &angles, at, sarsa, rho),
         ],
         exploration: ExplorationParams {
             epsilon0: 1.0,

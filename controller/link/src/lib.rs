@@ -39,7 +39,7 @@
 //! # Example
 //!
 //! ```
-//! use link::bridge::{BridgeCore, BridgeParams, Decision};
+//! use link::bridge::{BridgeCore, BridgeParams, Decision, WalkLimits};
 //! use link::{LcmMessage, RobotState, WalkCommand};
 //!
 //! // A state as the robot sends it, through the wire format and back.
@@ -58,9 +58,12 @@
 //! let bytes = state.encode()?;
 //! assert_eq!(&bytes[..8], &RobotState::FINGERPRINT.to_be_bytes());
 //!
-//! // The bridge's logic: the policy's answer, clamped to the kicking walk's limits.
+//! // The bridge's logic: the policy's answer, clamped to the walk's limits (a bridge takes
+//! // them from its policy's action sets; here the kicking walk's).
 //! let policy = |s: &RobotState| [150.0, -0.1 * s.phi, s.gamma];
-//! let mut core = BridgeCore::new("nao", BridgeParams::default(), policy, 1_000_000);
+//! let range = nao_plant::WalkRange::KICKING;
+//! let limits = WalkLimits::new(range.min, range.max);
+//! let mut core = BridgeCore::new("nao", BridgeParams::with_limits(limits), policy, 1_000_000);
 //! let Decision::Command(cmd) = core.on_payload(&bytes, 1_010_000) else { unreachable!() };
 //! assert_eq!(cmd.velocity(), [120.0, 3.0, 12.0]);
 //! assert_eq!(WalkCommand::decode(&cmd.encode()?)?, cmd);

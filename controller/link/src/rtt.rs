@@ -65,14 +65,10 @@ pub fn measure_bridge_rtt(n: usize, endpoint: &str) -> Result<RttStats, LinkErro
     let bridge_side = LinkSession::open(&cfg)?;
     let robot = format!("rtt{}", std::process::id());
     let params = BridgeParams {
-        // The policy echoes rho as vx, so the limits must let it through.
-        limits: WalkLimits {
-            vx: [0.0, f64::MAX],
-            ..WalkLimits::KICKING
-        },
         // The bench runs for a while before the first state: no watchdog noise.
         watchdog_s: 3600.0,
-        ..BridgeParams::default()
+        // The policy echoes rho as vx, so the limits must let it through.
+        ..BridgeParams::with_limits(WalkLimits::NONE)
     };
     let config = BridgeConfig {
         robot: robot.clone(),
@@ -186,7 +182,7 @@ pub fn measure_restart_to_walk(
     let robot = format!("restart{}", std::process::id());
     let config = BridgeConfig {
         robot: robot.clone(),
-        params: BridgeParams::default(),
+        params: BridgeParams::with_limits(WalkLimits::NONE),
         ros2_twist: None,
     };
     let bridge = Bridge::start(&bridge_side, &config, |_: &RobotState| [100.0, 0.0, 0.0])?;

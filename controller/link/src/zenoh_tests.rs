@@ -150,7 +150,7 @@ fn bridge_answers_states_and_announces_itself() {
 
     let config = BridgeConfig {
         ros2_twist: Some("cmd_vel".into()),
-        ..BridgeConfig::new("nao")
+        ..BridgeConfig::new("nao", crate::bridge::kicking())
     };
     let bridge = Bridge::start(&bridge_side, &config, |s: &RobotState| {
         [100.0, 0.0, s.gamma]
@@ -215,9 +215,9 @@ fn bridge_watchdog_commands_zero_over_zenoh() {
         params: BridgeParams {
             period_s: 0.05,
             watchdog_s: 0.3,
-            ..BridgeParams::default()
+            ..BridgeParams::with_limits(crate::bridge::kicking())
         },
-        ..BridgeConfig::new("w")
+        ..BridgeConfig::new("w", crate::bridge::kicking())
     };
     let bridge = Bridge::start(&bridge_side, &config, |_: &RobotState| [80.0, 0.0, 0.0]).unwrap();
     // Zeros come first (no state yet); send states until one is answered.

@@ -28,9 +28,8 @@ pub fn bridge(args: &RobotArgs) -> anyhow::Result<()> {
     let params = BridgeParams {
         watchdog_s: args.timeout,
         max_state_age_s: args.max_state_age,
-        limits: limits_of(controller.config()),
         ball_lost,
-        ..BridgeParams::default()
+        ..BridgeParams::with_limits(limits_of(controller.config()))
     };
     let scheme = scheme_name(controller.config().scheme);
     let session = open_session(args.endpoint.as_deref(), args.zenoh_config.as_deref())?;

@@ -238,13 +238,10 @@ pub fn limits_of(cfg: &ControllerConfig) -> WalkLimits {
     let range = |i: usize| {
         cfg.agents
             .get(i)
-            .map_or([0.0, 0.0], |a| [a.actions.min, a.actions.max])
+            .map_or([0.0; 2], |a| [a.actions.min, a.actions.max])
     };
-    WalkLimits {
-        vx: range(0),
-        vy: range(1),
-        vtheta: range(2),
-    }
+    let [vx, vy, vtheta] = [0, 1, 2].map(range);
+    WalkLimits { vx, vy, vtheta }
 }
 
 #[cfg(test)]
@@ -277,7 +274,8 @@ mod tests {
     #[test]
     fn source_only_answers_the_snapped_hq_source() {
         let c = load_controller(None, false, 1).unwrap();
-        assert_eq!(limits_of(c.config()), WalkLimits::KICKING);
+        let r = nao_plant::WalkRange::KICKING;
+        assert_eq!(limits_of(c.config()), WalkLimits::new(r.min, r.max));
         let mut online = Online::new(c, None);
         // Far branch: vx 120, vy = -0.1 * -30 = 3 -> nearest of the 10 mm/s grid is 0,
         // vth = gamma = 12 -> nearest of the 3.75 deg/s grid is 11.25.

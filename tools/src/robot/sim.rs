@@ -201,9 +201,19 @@ impl Emulator {
             "timeouts": c.timeouts,
             "counters": c,
             "gate": g,
-            "episode_log": self.episodes,
+            "episode_log": self.episodes.iter().map(flat).collect::<Vec<_>>(),
         })
     }
+}
+
+/// An episode of the stats file: its outcome's fields beside the episode's own, in one object.
+fn flat(m: &EpisodeMetrics) -> serde_json::Value {
+    let mut v = serde_json::json!(m.outcome);
+    v["episode"] = m.episode.into();
+    v["duration"] = m.duration.into();
+    v["returns"] = serde_json::json!(m.returns);
+    v["n_agents"] = m.n_agents.into();
+    v
 }
 
 /// What the zenoh callbacks hand to the robot's loop.

@@ -15,6 +15,8 @@ mod params;
 
 pub use self::core::{BridgeCore, BridgeStats, Decision, DropReason, Tick};
 pub use params::{BallLost, BridgeParams, WalkLimits};
+#[cfg(test)]
+pub(crate) use params::kicking;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
@@ -73,11 +75,11 @@ pub struct BridgeConfig {
 }
 
 impl BridgeConfig {
-    /// Default parameters for `robot`, no ROS 2 output.
-    pub fn new(robot: &str) -> Self {
+    /// Default parameters for `robot` walking within `limits`, no ROS 2 output.
+    pub fn new(robot: &str, limits: WalkLimits) -> Self {
         Self {
             robot: robot.to_owned(),
-            params: BridgeParams::default(),
+            params: BridgeParams::with_limits(limits),
             ros2_twist: None,
         }
     }

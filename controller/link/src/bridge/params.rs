@@ -1,33 +1,31 @@
-/// The walk's velocity limits; commands are clamped into them.
+/// The walk's velocity limits; commands are clamped into them. A bridge takes them from its
+/// policy (the range of each agent's action set), so they are written nowhere else.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkLimits {
-    /// Forward speed range, mm/s (kicking: 0..120).
+    /// Forward speed range, mm/s.
     pub vx: [f64; 2],
-    /// Sideways speed range, mm/s (kicking: -70..70).
+    /// Sideways speed range, mm/s.
     pub vy: [f64; 2],
-    /// Turn rate range, deg/s (kicking: -30..30).
+    /// Turn rate range, deg/s.
     pub vtheta: [f64; 2],
 }
 
-impl Default for WalkLimits {
-    /// The in-walk kicking limits.
-    fn default() -> Self {
-        Self::KICKING
-    }
-}
-
 impl WalkLimits {
-    /// In-walk kicking: vx 0..120 mm/s, vy -70..70 mm/s, vtheta -30..30 deg/s.
-    pub const KICKING: Self = Self {
-        vx: [0.0, 120.0],
-        vy: [-70.0, 70.0],
-        vtheta: [-30.0, 30.0],
-    };
-    /// Ball dribbling: vx 0..100 mm/s, vy -40..40 mm/s, vtheta -40..40 deg/s.
-    pub const DRIBBLING: Self = Self {
-        vx: [0.0, 100.0],
-        vy: [-40.0, 40.0],
-        vtheta: [-40.0, 40.0],
+    /// The limits `[min[i], max[i]]` of `[vx, vy, vtheta]`.
+    pub fn new(min: [f64; 3], max: [f64; 3]) -> Self {
+        Self {
+            vx: [min[0], max[0]],
+            vy: [min[1], max[1]],
+            vtheta: [min[2], max[2]],
+        }
+    }
+
+    /// No limits: every finite command passes (a policy that is not a walk's, as the
+    /// round-trip bench's echo).
+    pub const NONE: Self = Self {
+        vx: [f64::MIN, f64::MAX],
+        vy: [f64::MIN, f64::MAX],
+        vtheta: [f64::MIN, f64::MAX],
     };
 
     /// Clamps a finite `[vx, vy, vtheta]` into the limits; returns it and whether any
@@ -81,16 +79,24 @@ pub struct BridgeParams {
     pub ball_lost: BallLost,
 }
 
-impl Default for BridgeParams {
-    fn default() -> Self {
+impl BridgeParams {
+    /// The default parameters for a walk of these limits.
+    pub fn with_limits(limits: WalkLimits) -> Self {
         Self {
             period_s: 0.2,
             watchdog_s: 0.8,
             max_state_age_s: 0.8,
             command_ttl_ms: 600,
             max_distance_mm: 20_000.0,
-            limits: WalkLimits::KICKING,
+            limits,
             ball_lost: BallLost::Stop,
         }
     }
+}
+
+/// The kicking walk's limits, the plant's range: what the tests of this crate clamp to.
+#[cfg(test)]
+pub(crate) fn kicking() -> WalkLimits {
+    let r = nao_plant::WalkRange::KICKING;
+    WalkLimits::new(r.min, r.max)
 }

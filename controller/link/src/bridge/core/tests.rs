@@ -33,7 +33,7 @@ fn hq(s: &RobotState) -> [f64; 3] {
 fn core() -> BridgeCore<fn(&RobotState) -> [f64; 3]> {
     BridgeCore::new(
         "nao",
-        BridgeParams::default(),
+        BridgeParams::with_limits(crate::bridge::kicking()),
         hq as fn(&RobotState) -> [f64; 3],
         T0,
     )
@@ -96,7 +96,7 @@ fn watchdog_counts_from_the_start_when_no_state_comes() {
 fn a_watchdog_parameter_of_half_a_second_is_honoured() {
     let params = BridgeParams {
         watchdog_s: 0.5,
-        ..BridgeParams::default()
+        ..BridgeParams::with_limits(crate::bridge::kicking())
     };
     let mut c = BridgeCore::new("nao", params, hq as fn(&RobotState) -> [f64; 3], T0);
     assert_eq!(c.on_tick(T0 + 499 * MS), Tick::Idle);
@@ -208,7 +208,7 @@ fn without_the_ball_the_safe_command_goes_out_and_the_policy_is_not_asked() {
     }
     let params = BridgeParams {
         ball_lost: BallLost::Turn { vtheta: 45.0 },
-        ..BridgeParams::default()
+        ..BridgeParams::with_limits(crate::bridge::kicking())
     };
     let mut c = BridgeCore::new("nao", params, Counting::default(), T0);
     assert!(matches!(c.on_state(&state(1, 0), T0), Decision::Command(_)));
@@ -273,7 +273,12 @@ fn nan_and_out_of_range_states_are_rejected() {
 #[test]
 fn commands_are_clamped_and_bad_policy_answers_zeroed() {
     let wild = |_: &RobotState| [500.0, -100.0, 45.0];
-    let mut c = BridgeCore::new("nao", BridgeParams::default(), wild, T0);
+    let mut c = BridgeCore::new(
+        "nao",
+        BridgeParams::with_limits(crate::bridge::kicking()),
+        wild,
+        T0,
+    );
     let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
         panic!()
     };
@@ -281,7 +286,7 @@ fn commands_are_clamped_and_bad_policy_answers_zeroed() {
     assert_eq!(c.stats().clamped, 1);
     let mut c = BridgeCore::new(
         "nao",
-        BridgeParams::default(),
+        BridgeParams::with_limits(crate::bridge::kicking()),
         |_: &RobotState| [f64::NAN, 0.0, 0.0],
         T0,
     );
@@ -292,7 +297,12 @@ fn commands_are_clamped_and_bad_policy_answers_zeroed() {
     assert_eq!(c.stats().policy_invalid, 1);
     // Negative forward speed clamps to 0 (kicking walks only forward).
     let back = |_: &RobotState| [-10.0, 0.0, 0.0];
-    let mut c = BridgeCore::new("nao", BridgeParams::default(), back, T0);
+    let mut c = BridgeCore::new(
+        "nao",
+        BridgeParams::with_limits(crate::bridge::kicking()),
+        back,
+        T0,
+    );
     let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
         panic!()
     };
