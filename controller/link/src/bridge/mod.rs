@@ -14,9 +14,9 @@ mod core;
 mod params;
 
 pub use self::core::{BridgeCore, BridgeStats, Decision, DropReason, Tick};
-pub use params::{BallLost, BridgeParams, WalkLimits};
 #[cfg(test)]
 pub(crate) use params::kicking;
+pub use params::{BallLost, BridgeParams, WalkLimits};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
