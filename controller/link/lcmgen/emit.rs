@@ -99,7 +99,7 @@ impl Ctx<'_> {
                 }
                 l.derived
                     .entry(name.clone())
-                    .or_insert_with(|| m.name.clone());
+                    .or_insert_with(|| m.decl.name.clone());
                 let size = self.member_min_size(&m.ty, &m.dims[1..]);
                 let e = l.elem_size.entry(name.clone()).or_insert(size);
                 *e = (*e).min(size);
@@ -125,7 +125,7 @@ impl Ctx<'_> {
     fn rust_type(&self, m: &Member) -> String {
         let base = match &m.ty {
             Type::Prim(p) => p.rust().to_owned(),
-            Type::Struct(t) => rust_name(&self.types[t].name),
+            Type::Struct(t) => rust_name(&self.types[t].decl.name),
         };
         m.dims.iter().rev().fold(base, |inner, d| match d {
             Dim::Const(_, n) => format!("[{inner}; {n}]"),
@@ -141,7 +141,7 @@ pub fn check(structs: &[Struct], types: &BTreeMap<String, &Struct>) -> Result<()
         for m in &s.members {
             match &m.ty {
                 Type::Struct(t) if !types.contains_key(t) => {
-                    return Err(Error::at(&s.file, m.line, format!("unknown type {t}")));
+                    return Err(Error::at(&s.file, m.decl.line, format!("unknown type {t}")));
                 }
                 _ => {}
             }
@@ -153,38 +153,48 @@ pub fn check(structs: &[Struct], types: &BTreeMap<String, &Struct>) -> Result<()
     for s in structs {
         let err = |line, message: String| Err(Error::at(&s.file, line, message));
         let full = s.full_name();
-        let rust = rust_name(&s.name);
+        let rust = rust_name(&s.decl.name);
         if !rust.starts_with(|c: char| c.is_ascii_alphabetic()) {
-            return err(s.line, format!("{full} has no Rust name (`{rust}`)"));
+            return err(s.decl.line, format!("{full} has no Rust name (`{rust}`)"));
         }
         if let Some(other) = names.insert(rust.clone(), full.clone()) {
             return err(
-                s.line,
+                s.decl.line,
                 format!("{full} and {other} are both `{rust}` in Rust"),
             );
         }
-        if s.doc.is_none() {
-            return err(s.line, format!("{full} has no comment above `struct`"));
+        if s.decl.doc.is_none() {
+            return err(s.decl.line, format!("{full} has no comment above `struct`"));
         }
         let lengths = ctx.lengths(s);
         for m in &s.members {
-            if ["self", "Self", "super", "crate"].contains(&m.name.as_str()) {
-                return err(m.line, format!("`{}` cannot be a Rust field", m.name));
+            if ["self", "Self", "super", "crate"].contains(&m.decl.name.as_str()) {
+                return err(
+                    m.decl.line,
+                    format!("`{}` cannot be a Rust field", m.decl.name),
+                );
             }
             for d in &m.dims {
                 if let Dim::Const(_, n) = d {
                     if *n > MAX_FIXED {
-                        let message = format!("{}: {n} elements, more than {MAX_FIXED}", m.name);
-                        return err(m.line, message);
+                        let message =
+                            format!("{}: {n} elements, more than {MAX_FIXED}", m.decl.name);
+                        return err(m.decl.line, message);
                     }
                 }
             }
-            if m.doc.is_none() && !lengths.derived.contains_key(&m.name) {
-                return err(m.line, format!("{full}.{} has no comment above it", m.name));
+            if m.decl.doc.is_none() && !lengths.derived.contains_key(&m.decl.name) {
+                return err(
+                    m.decl.line,
+                    format!("{full}.{} has no comment above it", m.decl.name),
+                );
             }
         }
-        if let Some(c) = s.consts.iter().find(|c| c.doc.is_none()) {
-            return err(c.line, format!("{full}.{} has no comment above it", c.name));
+        if let Some(c) = s.consts.iter().find(|c| c.decl.doc.is_none()) {
+            return err(
+                c.decl.line,
+                format!("{full}.{} has no comment above it", c.decl.name),
+            );
         }
     }
     Ok(())
@@ -204,7 +214,7 @@ fn check_finite(structs: &[Struct], ctx: &Ctx<'_>) -> Result<(), Error> {
         let s = ctx.types[name];
         if path.contains(&name) {
             let message = format!("{name} contains itself without a variable-length array");
-            return Err(Error::at(&s.file, s.line, message));
+            return Err(Error::at(&s.file, s.decl.line, message));
         }
         path.push(name);
         for m in &s.members {
@@ -265,7 +275,7 @@ fn encode_array(
     p: &str,
 ) {
     let indent = "        ".to_owned() + &"    ".repeat(depth);
-    let what = &m.name;
+    let what = &m.decl.name;
     let borrow = if depth > 0 {
         place.to_owned()
     } else {
@@ -308,22 +318,22 @@ fn decode_array(dims: &[Dim]) -> String {
 
 fn emit_struct(out: &mut String, ctx: &Ctx<'_>, s: &Struct, fingerprint: u64, p: &str) {
     let lengths = ctx.lengths(s);
-    let rust = rust_name(&s.name);
+    let rust = rust_name(&s.decl.name);
     let full = s.full_name();
     let fields: Vec<&Member> = s
         .members
         .iter()
-        .filter(|m| !lengths.derived.contains_key(&m.name))
+        .filter(|m| !lengths.derived.contains_key(&m.decl.name))
         .collect();
     let allow_case = allow(
         s.members
             .iter()
-            .any(|m| m.name.contains(char::is_uppercase)),
+            .any(|m| m.decl.name.contains(char::is_uppercase)),
         "non_snake_case",
     );
 
     // The struct.
-    doc(out, "", s.doc.as_deref().unwrap_or_default());
+    doc(out, "", s.decl.doc.as_deref().unwrap_or_default());
     let _ = writeln!(
         out,
         "///\n/// LCM type `{full}`, generated from `{}`.",
@@ -336,7 +346,7 @@ fn emit_struct(out: &mut String, ctx: &Ctx<'_>, s: &Struct, fingerprint: u64, p:
          #[serde(deny_unknown_fields)]\n{allow_case}pub struct {rust} {{"
     );
     for m in &fields {
-        doc(out, "    ", m.doc.as_deref().unwrap_or_default());
+        doc(out, "    ", m.decl.doc.as_deref().unwrap_or_default());
         let vars: Vec<String> = m
             .dims
             .iter()
@@ -352,23 +362,30 @@ fn emit_struct(out: &mut String, ctx: &Ctx<'_>, s: &Struct, fingerprint: u64, p:
                 vars.join(", ")
             );
         }
-        let _ = writeln!(out, "    pub {}: {},", ident(&m.name), ctx.rust_type(m));
+        let _ = writeln!(
+            out,
+            "    pub {}: {},",
+            ident(&m.decl.name),
+            ctx.rust_type(m)
+        );
     }
     out.push_str("}\n\n");
 
     // Its constants.
     if !s.consts.is_empty() {
         let allow = allow(
-            s.consts.iter().any(|c| c.name.contains(char::is_lowercase)),
+            s.consts
+                .iter()
+                .any(|c| c.decl.name.contains(char::is_lowercase)),
             "non_upper_case_globals",
         );
         let _ = writeln!(out, "{allow}impl {rust} {{");
         for c in &s.consts {
-            doc(out, "    ", c.doc.as_deref().unwrap_or_default());
+            doc(out, "    ", c.decl.doc.as_deref().unwrap_or_default());
             let _ = writeln!(
                 out,
                 "    pub const {}: {} = {};",
-                c.name,
+                c.decl.name,
                 c.ty.rust(),
                 c.value
             );
@@ -396,8 +413,8 @@ fn emit_struct(out: &mut String, ctx: &Ctx<'_>, s: &Struct, fingerprint: u64, p:
         None => Some(format!("self.{}", ident(name))),
     };
     for m in &s.members {
-        let field = format!("self.{}", ident(&m.name));
-        let name = &m.name;
+        let field = format!("self.{}", ident(&m.decl.name));
+        let name = &m.decl.name;
         if let Some(array) = lengths.derived.get(name) {
             let ty = ctx.rust_type(m);
             let _ = writeln!(
@@ -416,7 +433,7 @@ fn emit_struct(out: &mut String, ctx: &Ctx<'_>, s: &Struct, fingerprint: u64, p:
          fn decode_members({r}: &mut {p}::LcmReader<'_>) -> Result<Self, {p}::LcmError> {{"
     );
     for m in &s.members {
-        let name = &m.name;
+        let name = &m.decl.name;
         if lengths.derived.contains_key(name) || lengths.kept.contains(name) {
             let value = if lengths.kept.contains(name) {
                 format!("m_{name}")
@@ -435,7 +452,12 @@ fn emit_struct(out: &mut String, ctx: &Ctx<'_>, s: &Struct, fingerprint: u64, p:
     }
     out.push_str("        Ok(Self {\n");
     for m in &fields {
-        let _ = writeln!(out, "            {}: m_{},", ident(&m.name), m.name);
+        let _ = writeln!(
+            out,
+            "            {}: m_{},",
+            ident(&m.decl.name),
+            m.decl.name
+        );
     }
     let _ = writeln!(
         out,

@@ -24,7 +24,7 @@ fn update_str(v: i64, s: &str) -> i64 {
 /// The hash of a struct's own members.
 pub fn base_hash(s: &Struct) -> i64 {
     s.members.iter().fold(0x1234_5678, |mut v, m| {
-        v = update_str(v, &m.name);
+        v = update_str(v, &m.decl.name);
         if let Type::Prim(p) = m.ty {
             v = update_str(v, p.lcm_name());
         }

@@ -57,7 +57,7 @@ pub fn generate(files: &[(String, String)], crate_path: &str) -> Result<String, 
                 s.full_name(),
                 prior.file
             );
-            return Err(Error::at(&s.file, s.line, message));
+            return Err(Error::at(&s.file, s.decl.line, message));
         }
     }
     emit::check(&structs, &types)?;

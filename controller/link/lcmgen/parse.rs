@@ -100,34 +100,36 @@ pub enum Dim {
     Var(String),
 }
 
+/// What every declaration has: its name, the comment above it and its line.
+#[derive(Debug, Clone)]
+pub struct Decl {
+    pub(super) name: String,
+    pub(super) doc: Option<String>,
+    pub(super) line: usize,
+}
+
 /// A member of a struct.
 #[derive(Debug, Clone)]
 pub struct Member {
-    pub(super) name: String,
+    pub(super) decl: Decl,
     pub(super) ty: Type,
     pub(super) dims: Vec<Dim>,
-    pub(super) doc: Option<String>,
-    pub(super) line: usize,
 }
 
 /// A `const` of a struct, its value already a Rust literal.
 #[derive(Debug, Clone)]
 pub struct Const {
-    pub(super) name: String,
+    pub(super) decl: Decl,
     pub(super) ty: Prim,
     pub(super) value: String,
-    pub(super) doc: Option<String>,
-    pub(super) line: usize,
 }
 
-/// A struct as declared.
+/// A struct as declared, in `file` of `package`.
 #[derive(Debug, Clone)]
 pub struct Struct {
+    pub(super) decl: Decl,
     pub(super) file: String,
-    pub(super) line: usize,
     pub(super) package: String,
-    pub(super) name: String,
-    pub(super) doc: Option<String>,
     pub(super) consts: Vec<Const>,
     pub(super) members: Vec<Member>,
 }
@@ -135,7 +137,7 @@ pub struct Struct {
 impl Struct {
     /// `package.name`, or `name` outside any package.
     pub fn full_name(&self) -> String {
-        qualify(&self.package, &self.name)
+        qualify(&self.package, &self.decl.name)
     }
 }
 
@@ -391,12 +393,11 @@ impl Parser<'_> {
     }
 
     fn structure(&mut self, line: usize, doc: Option<String>) -> Result<Struct, Error> {
+        let name = self.name("struct name")?;
         let mut s = Struct {
+            decl: Decl { name, doc, line },
             file: self.file.to_owned(),
-            line,
             package: self.package.clone(),
-            name: self.name("struct name")?,
-            doc,
             consts: Vec::new(),
             members: Vec::new(),
         };
@@ -414,8 +415,8 @@ impl Parser<'_> {
     }
 
     fn check_new_name(&mut self, s: &Struct, name: &str) -> Result<(), Error> {
-        let taken =
-            s.members.iter().any(|m| m.name == name) || s.consts.iter().any(|c| c.name == name);
+        let taken = s.members.iter().any(|m| m.decl.name == name)
+            || s.consts.iter().any(|c| c.decl.name == name);
         if taken {
             self.pos -= 1;
             return Err(self.error(format!("duplicate member name `{name}`")));
@@ -439,13 +440,12 @@ impl Parser<'_> {
             self.expect('=')?;
             let (text, _) = self.word("a const value")?;
             let value = const_value(ty, &text).map_err(|m| Error::at(self.file, line, m))?;
-            s.consts.push(Const {
+            let decl = Decl {
                 name,
-                ty,
-                value,
                 doc: doc.take(),
                 line,
-            });
+            };
+            s.consts.push(Const { decl, ty, value });
             if !self.eat(',') {
                 return self.expect(';');
             }
@@ -485,13 +485,13 @@ impl Parser<'_> {
                 dims.push(self.dimension(s)?);
                 self.expect(']')?;
             }
-            s.members.push(Member {
+            let decl = Decl {
                 name,
-                ty: ty.clone(),
-                dims,
                 doc: doc.take(),
                 line,
-            });
+            };
+            let ty = ty.clone();
+            s.members.push(Member { decl, ty, dims });
             if !self.eat(',') {
                 return self.expect(';');
             }
@@ -509,7 +509,7 @@ impl Parser<'_> {
                 }
             };
         }
-        let sizer = s.members.iter().find(|m| m.name == size);
+        let sizer = s.members.iter().find(|m| m.decl.name == size);
         match sizer {
             Some(m) if m.dims.is_empty() && matches!(m.ty, Type::Prim(p) if p.is_length()) => {
                 Ok(Dim::Var(size))

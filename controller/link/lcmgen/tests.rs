@@ -65,7 +65,7 @@ fn comments_document_the_next_declaration() {
     let docs: Vec<_> = s
         .members
         .iter()
-        .map(|m| m.doc.as_deref().unwrap())
+        .map(|m| m.decl.doc.as_deref().unwrap())
         .collect();
     assert_eq!(
         docs,
@@ -75,7 +75,7 @@ fn comments_document_the_next_declaration() {
             "A block,\nits second line."
         ]
     );
-    assert_eq!(s.doc.as_deref(), Some("The type."));
+    assert_eq!(s.decl.doc.as_deref(), Some("The type."));
     let rust = code(text).unwrap();
     assert!(
         rust.contains("    /// About b,\n    /// on two lines.\n    pub b: i32,"),

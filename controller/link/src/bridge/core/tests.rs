@@ -272,41 +272,21 @@ fn nan_and_out_of_range_states_are_rejected() {
 
 #[test]
 fn commands_are_clamped_and_bad_policy_answers_zeroed() {
-    let wild = |_: &RobotState| [500.0, -100.0, 45.0];
-    let mut c = BridgeCore::new(
-        "nao",
-        BridgeParams::with_limits(crate::bridge::kicking()),
-        wild,
-        T0,
-    );
-    let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
-        panic!()
+    // The first command of a bridge whose policy always answers `v`, and its stats.
+    let first = |v: [f64; 3]| {
+        let params = BridgeParams::with_limits(crate::bridge::kicking());
+        let mut c = BridgeCore::new("nao", params, move |_: &RobotState| v, T0);
+        let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
+            panic!()
+        };
+        (cmd.velocity(), c.stats())
     };
-    assert_eq!(cmd.velocity(), [120.0, -70.0, 30.0]);
-    assert_eq!(c.stats().clamped, 1);
-    let mut c = BridgeCore::new(
-        "nao",
-        BridgeParams::with_limits(crate::bridge::kicking()),
-        |_: &RobotState| [f64::NAN, 0.0, 0.0],
-        T0,
-    );
-    let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
-        panic!()
-    };
-    assert_eq!(cmd.velocity(), [0.0; 3]);
-    assert_eq!(c.stats().policy_invalid, 1);
+    let (v, stats) = first([500.0, -100.0, 45.0]);
+    assert_eq!((v, stats.clamped), ([120.0, -70.0, 30.0], 1));
+    let (v, stats) = first([f64::NAN, 0.0, 0.0]);
+    assert_eq!((v, stats.policy_invalid), ([0.0; 3], 1));
     // Negative forward speed clamps to 0 (kicking walks only forward).
-    let back = |_: &RobotState| [-10.0, 0.0, 0.0];
-    let mut c = BridgeCore::new(
-        "nao",
-        BridgeParams::with_limits(crate::bridge::kicking()),
-        back,
-        T0,
-    );
-    let Decision::Command(cmd) = c.on_state(&state(1, 0), T0) else {
-        panic!()
-    };
-    assert_eq!(cmd.vx, 0.0);
+    assert_eq!(first([-10.0, 0.0, 0.0]).0[0], 0.0);
 }
 
 #[test]
