@@ -177,8 +177,11 @@ mod tests {
 
     #[test]
     fn a_checkpoint_round_trips_and_corruption_is_refused_by_name() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("a.ckpt");
+        let file = tempfile::Builder::new()
+            .suffix("a.ckpt")
+            .tempfile()
+            .unwrap();
+        let path = file.path();
         let ck = Checkpoint {
             steps: 42,
             records: Vec::new(),
