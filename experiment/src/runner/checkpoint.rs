@@ -188,9 +188,9 @@ mod tests {
             controller: vec![1, 2, 3],
             plant: vec![9; 10],
         };
-        ck.write(&path).unwrap();
-        assert_eq!(Checkpoint::read(&path).unwrap(), ck);
-        let bytes = std::fs::read(&path).unwrap();
+        ck.write(path).unwrap();
+        assert_eq!(Checkpoint::read(path).unwrap(), ck);
+        let bytes = std::fs::read(path).unwrap();
         let mut flipped = bytes.clone();
         flipped[30] ^= 1;
         let mut older = bytes.clone();
@@ -202,8 +202,8 @@ mod tests {
             (b"PK\x03\x04".to_vec(), "checkpoint expected"),
         ];
         for (bad, message) in refused {
-            std::fs::write(&path, bad).unwrap();
-            let e = format!("{:#}", Checkpoint::read(&path).unwrap_err());
+            std::fs::write(path, bad).unwrap();
+            let e = format!("{:#}", Checkpoint::read(path).unwrap_err());
             assert!(e.contains(message) && e.contains("a.ckpt"), "{e}");
         }
     }
