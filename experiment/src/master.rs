@@ -150,7 +150,6 @@ struct Wiring {
     ctrl_diag: [u32; 2],
     plant_ep_reals: [u32; 4],
     plant_ep_ints: [u32; 2],
-    plant_goal: u32,
 }
 
 /// What the plant sends the controller every step: the observation and the three rewards.
@@ -212,7 +211,6 @@ impl Wiring {
                 p.vr("episode_steps", VarType::Integer)?,
                 p.vr("end_cause", VarType::Integer)?,
             ],
-            plant_goal: p.vr("goal", VarType::Boolean)?,
         })
     }
 }
@@ -261,12 +259,11 @@ impl<C: Slave, P: Slave> Loop<C, P> {
     /// A loop over two initialized slaves whose variables `cvars` and `pvars` describe.
     pub fn new(
         controller: C,
-        plant: P,
+        mut plant: P,
         cvars: &VarMap,
         pvars: &VarMap,
         step_size: f64,
     ) -> anyhow::Result<Self> {
-        let mut plant = plant;
         let mut task = [0];
         plant.get_integer(&[pvars.vr("task", VarType::Integer)?], &mut task)?;
         let dribbling =
@@ -308,11 +305,9 @@ impl<C: Slave, P: Slave> Loop<C, P> {
         let end = if sig.done {
             let mut reals = [0.0; 4];
             let mut ints = [0; 2];
-            let mut goal = [false];
             let mut diag = [0.0; 2];
             self.plant.get_real(&w.plant_ep_reals, &mut reals)?;
             self.plant.get_integer(&w.plant_ep_ints, &mut ints)?;
-            self.plant.get_boolean(&[w.plant_goal], &mut goal)?;
             self.controller.get_real(&w.ctrl_diag, &mut diag)?;
             let end = EndCause::from_code(ints[1])
                 .with_context(|| format!("the plant's end_cause {} is no end cause", ints[1]))?;
@@ -321,13 +316,7 @@ impl<C: Slave, P: Slave> Loop<C, P> {
                 t_fs_pct: reals[2],
                 fitness: reals[3],
             });
-            let outcome = EpisodeOutcome {
-                steps: ints[0].max(0) as u64,
-                mean_return: reals[0],
-                end,
-                goal: goal[0],
-                dribbling,
-            };
+            let outcome = EpisodeOutcome::new(ints[0].max(0) as u64, reals[0], end, dribbling);
             Some(EndedEpisode {
                 outcome,
                 epsilon: diag[0],

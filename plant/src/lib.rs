@@ -39,7 +39,6 @@
 //! }
 //! let m = plant.last_metrics().unwrap();
 //! assert_ne!(m.outcome.end, EndCause::Running);
-//! assert_eq!(m.outcome.goal, m.outcome.end == EndCause::Goal);
 //! // The next step starts episode 1.
 //! plant.step(&[0.0; 3]);
 //! assert_eq!((plant.episode(), plant.output().done), (1, false));

@@ -95,7 +95,7 @@ pub struct DribblingIndices {
 }
 
 /// How an episode ended: the one record of an episode's end. The plant makes it, the plant
-/// FMU's outputs carry it (`episode_steps`, `episode_return`, `end_cause`, `goal`, the
+/// FMU's outputs carry it (`episode_steps`, `episode_return`, `end_cause` and so `goal`, the
 /// dribbling indices), the master reads it back from them and the runner writes it as a row
 /// of `episodes.csv`; robot-sim reports it per episode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -106,8 +106,6 @@ pub struct EpisodeOutcome {
     pub mean_return: f64,
     /// Why the episode ended.
     pub end: EndCause,
-    /// Kicking: a goal was scored (`end` is [`EndCause::Goal`]).
-    pub goal: bool,
     /// Dribbling indices (None for the other tasks).
     pub dribbling: Option<DribblingIndices>,
 }
@@ -124,9 +122,13 @@ impl EpisodeOutcome {
             steps,
             mean_return,
             end,
-            goal: end == EndCause::Goal,
             dribbling,
         }
+    }
+
+    /// Kicking: a goal was scored.
+    pub fn goal(&self) -> bool {
+        self.end == EndCause::Goal
     }
 
     /// The episode's value of its task's metric: 100 for a goal and 0 otherwise (kicking: its
@@ -134,7 +136,7 @@ impl EpisodeOutcome {
     /// mountain car).
     pub fn metric(&self, task: Task) -> f64 {
         match task {
-            Task::Kicking => 100.0 * f64::from(u8::from(self.goal)),
+            Task::Kicking => 100.0 * f64::from(u8::from(self.goal())),
             Task::Dribbling => self.dribbling.map_or(f64::NAN, |d| d.fitness),
             Task::MountainCar3d => self.steps as f64,
         }

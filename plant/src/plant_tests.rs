@@ -57,7 +57,7 @@ fn goal_wide_and_short_pushes() {
     assert_eq!(o.rewards[0], o.rewards[2]);
     let m = *plant.last_metrics().unwrap();
     assert!(
-        m.outcome.goal
+        m.outcome.goal()
             && m.outcome.end == EndCause::Goal
             && m.outcome.steps == (o.time / 0.2).round() as u64
     );

@@ -36,7 +36,10 @@ fn on_the_eq2_plant_both_sources_reach_the_ball_and_hq_scores_about_a_fifth() {
     };
     assert_eq!(rate(&hq, pushed), 1.0);
     assert_eq!(rate(&lq, pushed), 1.0);
-    let (g_hq, g_lq) = (rate(&hq, |m| m.outcome.goal), rate(&lq, |m| m.outcome.goal));
+    let (g_hq, g_lq) = (
+        rate(&hq, |m| m.outcome.goal()),
+        rate(&lq, |m| m.outcome.goal()),
+    );
     // 2000-episode figures at seed 1: HQ 23.5 +- 0.9 %, LQ 20.3 +- 0.9 % (paper: HQ ~20 %).
     assert!((0.18..0.30).contains(&g_hq), "HQ {g_hq}");
     assert!((0.14..0.27).contains(&g_lq), "LQ {g_lq}");
@@ -71,14 +74,14 @@ fn on_the_authors_plant_hq_scores_as_in_their_simulator_and_lq_only_reaches_the_
     // simulator (reference data, `hq-continuous-episodes.csv`: 24 % +- 6 %): our drawn
     // starts fall within two of its standard errors; every other episode stops short. LQ
     // pushes every ball and scores none (the paper: "tuned only for achieving the ball").
-    let g_hq = rate(&hq, |m| m.outcome.goal);
+    let g_hq = rate(&hq, |m| m.outcome.goal());
     eprintln!("HQ continuous on authors-2d: {g_hq}");
     assert!((0.12..0.36).contains(&g_hq), "HQ {g_hq}");
-    assert_eq!(rate(&hq, |m| m.outcome.goal || stopped(m)), 1.0);
+    assert_eq!(rate(&hq, |m| m.outcome.goal() || stopped(m)), 1.0);
     assert!(
-        rate(&lq, |m| m.outcome.goal) < 0.02,
+        rate(&lq, |m| m.outcome.goal()) < 0.02,
         "LQ {}",
-        rate(&lq, |m| m.outcome.goal)
+        rate(&lq, |m| m.outcome.goal())
     );
-    assert_eq!(rate(&lq, |m| m.outcome.goal || stopped(m)), 1.0);
+    assert_eq!(rate(&lq, |m| m.outcome.goal() || stopped(m)), 1.0);
 }

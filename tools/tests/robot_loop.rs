@@ -49,7 +49,7 @@ fn play(c: &mut Controller, plant: &mut Plant, episodes: u64) -> u64 {
             .to_vec();
         if out.done {
             done_episodes += 1;
-            goals += u64::from(plant.last_metrics().is_some_and(|m| m.outcome.goal));
+            goals += u64::from(plant.last_metrics().is_some_and(|m| m.outcome.goal()));
         }
         plant.step(&a);
     }

@@ -299,7 +299,7 @@ fn record(
         ret: o.mean_return,
         steps: o.steps as u32,
         end_cause: o.end.name().to_owned(),
-        goal: (task == Task::Kicking).then_some(o.goal),
+        goal: (task == Task::Kicking).then_some(o.goal()),
         speed_pct: o.dribbling.map(|d| d.s_fmax_pct),
         fault_pct: o.dribbling.map(|d| d.t_fs_pct),
         fitness: o.dribbling.map(|d| d.fitness),

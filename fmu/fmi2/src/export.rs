@@ -522,13 +522,9 @@ pub unsafe fn get_status<M: Model>(c: Component, _kind: c_int, _value: *mut c_in
 
 /// `fmi2GetRealStatus`: answers `fmi2LastSuccessfulTime`.
 pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, value: *mut f64) -> Status {
-    let answered = ffi::status_kind::LAST_SUCCESSFUL_TIME;
+    let answered = kind == ffi::status_kind::LAST_SUCCESSFUL_TIME;
     // SAFETY: forwarded from the master.
-    unsafe {
-        status::<M, _>(c, Call::GetRealStatus, (kind, answered), value, |i| {
-            i.glue.time()
-        })
-    }
+    unsafe { status::<M, _>(c, Call::GetRealStatus, answered, value, |i| i.glue.time()) }
 }
 
 /// `fmi2GetBooleanStatus`: answers `fmi2Terminated`.
@@ -537,21 +533,21 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: c_int,
     value: *mut Boolean,
 ) -> Status {
-    let answered = ffi::status_kind::TERMINATED;
+    let answered = kind == ffi::status_kind::TERMINATED;
     // SAFETY: forwarded from the master.
     unsafe {
-        status::<M, _>(c, Call::GetBooleanStatus, (kind, answered), value, |i| {
+        status::<M, _>(c, Call::GetBooleanStatus, answered, value, |i| {
             Boolean::from(i.glue.terminate_requested())
         })
     }
 }
 
-/// A status query `call` of `kinds.0` that answers the one kind `kinds.1` with `read`, and
-/// any other kind with `fmi2Discard`.
+/// A status query `call` that answers with `read` when the kind asked for is the one it
+/// answers (`answered`), and with `fmi2Discard` otherwise.
 unsafe fn status<M: Model, T>(
     c: Component,
     call: Call,
-    kinds: (c_int, c_int),
+    answered: bool,
     value: *mut T,
     read: impl FnOnce(&Exported<M>) -> T,
 ) -> Status {
@@ -561,7 +557,7 @@ unsafe fn status<M: Model, T>(
             if let Err(s) = i.glue.check(call) {
                 return s;
             }
-            match (value.as_mut(), kinds.0 == kinds.1) {
+            match (value.as_mut(), answered) {
                 (None, _) => null(i, call, "value"),
                 (Some(v), true) => {
                     *v = read(i);

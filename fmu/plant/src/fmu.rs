@@ -106,7 +106,7 @@ impl PlantModel {
             v.set_integer(EPISODE_STEPS, m.steps.min(i32::MAX as u64) as i32);
             v.set_integer(END_CAUSE, m.end.code());
             v.set_real(EPISODE_RETURN, m.mean_return);
-            v.set_boolean(GOAL, m.goal);
+            v.set_boolean(GOAL, m.goal());
             if let Some(d) = m.dribbling {
                 v.set_real(SPEED_PCT, d.s_fmax_pct);
                 v.set_real(FAULT_PCT, d.t_fs_pct);

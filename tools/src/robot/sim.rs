@@ -134,7 +134,7 @@ impl Emulator {
         if out.done {
             if let Some(m) = self.plant.last_metrics() {
                 self.counters.episodes += 1;
-                self.counters.goals += u64::from(m.outcome.goal);
+                self.counters.goals += u64::from(m.outcome.goal());
                 self.episodes.push(*m);
             }
         }
@@ -209,6 +209,7 @@ impl Emulator {
 /// An episode of the stats file: its outcome's fields beside the episode's own, in one object.
 fn flat(m: &EpisodeMetrics) -> serde_json::Value {
     let mut v = serde_json::json!(m.outcome);
+    v["goal"] = m.outcome.goal().into();
     v["episode"] = m.episode.into();
     v["duration"] = m.duration.into();
     v["returns"] = serde_json::json!(m.returns);
