@@ -252,7 +252,9 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
         wall = time.monotonic() - t0
         log = rig.stats()["episode_log"][:EPISODES]
         assert stop(agent) == 0
-        ev = [n for _, n, _ in rig.stats()["events"]]
+        # The agent's calls: the stand-in's own episode resets are logged beside them, and
+        # one may fall after the agent's last call.
+        ev = [n for _, n, _ in rig.stats()["events"] if n != "reset"]
         assert ev[:2] == ["wakeUp", "goToPosture"] and ev[-2:] == ["stopMove", "rest"], \
             (ev[:3], ev[-3:])
         a = json.loads((scratch / "agent.json").read_text())
@@ -296,7 +298,10 @@ def test_learning_through_the_agent_gets_the_plants_kick_rewards_from_the_bridge
     the bridge judges each kick from the states by the plant's own code (`step_outcome`,
     `push_reward`). Every kick it judged is an episode the plant ended with a push, found by
     where the ball came to rest, and the judged reward is the plant's for that push."""
-    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=SPEED, period=0.2 / SPEED,
+    # Half the goal-rate test's speed: the judge must see every state around a push, and at
+    # 50 periods a second a loaded machine made the agent skip some.
+    speed = SPEED / 2
+    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=speed, period=0.2 / speed,
               policy=learned_policy, tag="lj")
     try:
         rig.start_standin()
