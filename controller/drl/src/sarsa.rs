@@ -31,7 +31,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::features::ActiveSet;
-use crate::trace::{TraceKind, Traces, Visit};
+use crate::trace::{Marks, TraceKind, Traces, Visit};
 
 /// SARSA(lambda) hyperparameters of one learner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -280,23 +280,46 @@ impl Learner {
     /// for a terminal `s'`. Returns the TD error; a non-finite one changes nothing but the
     /// trace decay.
     pub fn update(&mut self, s: &ActiveSet, a: usize, r: f64, next_q: Option<f64>) -> f64 {
+        self.update_sharing(None, s, a, r, next_q)
+    }
+
+    /// [`update`](Self::update) reusing `marks`, the marks another learner's update of the
+    /// same `s` left ([`Traces::marks`]), when they were made with this learner's trace scale
+    /// and `trace_min` (else it marks `s` itself). The caller vouches that they are of `s`.
+    pub(crate) fn update_sharing(
+        &mut self,
+        marks: Option<&Marks>,
+        s: &ActiveSet,
+        a: usize,
+        r: f64,
+        next_q: Option<f64>,
+    ) -> f64 {
         let p = self.params;
         let delta = r + next_q.map_or(0.0, |q| p.gamma * q) - self.q(s, a);
-        let visit = Visit {
-            idx: &s.idx,
-            phi: &s.phi,
-            scale: if p.raw_trace_activations { s.norm } else { 1.0 },
-            action: a as u32,
-            kind: p.trace,
-        };
+        let scale = if p.raw_trace_activations { s.norm } else { 1.0 };
         let step = if delta.is_finite() {
             self.factor * p.alpha * delta
         } else {
             0.0
         };
         let decay = p.gamma * p.lambda;
-        self.traces
-            .step(visit, &mut self.weights, step, decay, p.trace_min);
+        match marks.filter(|m| m.fit(scale, p.trace_min)) {
+            Some(m) => {
+                self.traces
+                    .step_marked(m, a as u32, p.trace, &mut self.weights, step, decay)
+            }
+            None => {
+                let visit = Visit {
+                    idx: &s.idx,
+                    phi: &s.phi,
+                    scale,
+                    action: a as u32,
+                    kind: p.trace,
+                };
+                self.traces
+                    .step(visit, &mut self.weights, step, decay, p.trace_min)
+            }
+        }
         self.advance_factor();
         delta
     }

@@ -237,9 +237,14 @@ impl System {
                 .update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
             return;
         }
-        for (u, &r) in self.units.iter_mut().zip(rewards) {
+        for (m, &r) in rewards.iter().enumerate().take(self.units.len()) {
+            // A unit sharing an earlier one's state shares the marks of its update too.
+            let (head, tail) = self.units.split_at_mut(m);
+            let marks = tail[0].share.map(|k| head[k].learner.traces().marks());
+            let u = &mut tail[0];
+            let next = (!terminal).then_some(u.q_next);
             u.learner
-                .update(&u.prev, u.prev_action, r, (!terminal).then_some(u.q_next));
+                .update_sharing(marks, &u.prev, u.prev_action, r, next);
         }
     }
 

@@ -5,19 +5,15 @@
 //! magnitude falls below `min` (so no value ever becomes subnormal), all in one pass over
 //! the entries. An entry holds its weight's index `j * n_actions + a` (the pass adds to it
 //! without recomputing it) and its action. The visited features are first marked in a
-//! per-feature table (with the position of their activation); an entry of the visited
-//! action looks its feature up there, takes the activation and clears the mark, and the
-//! features still marked after the pass get new entries at the end. Each entry's arithmetic
-//! is exactly the visit-then-apply order (`e += phi`, `w += step * e`, `e *= decay`), each
-//! weight gets one addition, and the entries keep their order (old ones first, new ones in
-//! the state's feature order), so the pass changes only the work, not the numbers. A mark
-//! is valid only when its stamp equals the current generation, so starting a new set of
-//! marks is one increment.
+//! per-feature table with their position in the visit ([`Marks`], built once a step for all
+//! the learners that see the same state); an entry of the visited action looks its feature
+//! up there, takes the increment and flags the position as taken, and the positions not
+//! taken after the pass get new entries at the end. Each entry's arithmetic is exactly the
+//! visit-then-apply order (`e += phi`, `w += step * e`, `e *= decay`), each weight gets one
+//! addition, and the entries keep their order (old ones first, new ones in the state's
+//! feature order), so the pass changes only the work, not the numbers.
 
 use serde::{Deserialize, Serialize};
-
-/// A stamp no generation takes (generations start at 1): a consumed mark.
-const CONSUMED: u32 = 0;
 
 /// How a visited state-action pair's trace is refreshed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -54,21 +50,112 @@ pub struct Visit<'a> {
     pub kind: TraceKind,
 }
 
+/// The features of one visit, marked once: the learners that see the same state with the
+/// same activation scale and `min` (DRL's three agents) share one set of marks per step.
+///
+/// Holds the visited features whose increment `phi * scale` is `>= min`, in the state's
+/// order, with their increments, and a per-feature table `[generation stamp, position]`. A
+/// mark is valid only when its stamp equals the current generation, so a new set of marks
+/// is one increment.
+#[derive(Clone, Debug)]
+pub struct Marks {
+    mark: Vec<[u32; 2]>,
+    generation: u32,
+    /// The marked features and their increments: the first `len` of `idx` and `inc`.
+    idx: Vec<u32>,
+    inc: Vec<f64>,
+    len: usize,
+    /// A feature listed twice (no feature map does it): the traces then visit one by one.
+    repeated: bool,
+    scale: f64,
+    min: f64,
+}
+
+impl Marks {
+    /// Marks over `n_features` features, none set.
+    pub fn new(n_features: usize) -> Self {
+        Self {
+            mark: vec![[NEVER, 0]; n_features],
+            generation: NEVER + 1,
+            idx: Vec::new(),
+            inc: Vec::new(),
+            len: 0,
+            repeated: false,
+            scale: f64::NAN,
+            min: f64::NAN,
+        }
+    }
+
+    /// Marks the features of `idx` (with activations `phi`) whose `phi * scale >= min`;
+    /// panics if a feature is out of range.
+    pub fn set(&mut self, idx: &[u32], phi: &[f64], scale: f64, min: f64) {
+        if self.generation == u32::MAX {
+            self.mark.iter_mut().for_each(|m| *m = [NEVER, 0]);
+            self.generation = NEVER;
+        }
+        self.generation += 1;
+        let g = self.generation;
+        let n = idx.len().min(phi.len());
+        if self.idx.len() < n {
+            self.idx.resize(n, 0);
+            self.inc.resize(n, 0.0);
+        }
+        // Locals and a conditional move, not pushes and a branch: the kept count and the
+        // flag then stay in registers, and whether a core is kept is a coin toss near the
+        // ball's rim.
+        let (mark, out_idx, out_inc) = (&mut self.mark[..], &mut self.idx[..n], &mut self.inc[..n]);
+        let (mut len, mut repeated) = (0, false);
+        for (&j, &p) in idx.iter().zip(phi) {
+            let p = p * scale;
+            let keep = p >= min;
+            let m = &mut mark[j as usize];
+            repeated |= keep & (m[0] == g);
+            *m = if keep { [g, len as u32] } else { *m };
+            out_idx[len] = j;
+            out_inc[len] = p;
+            len += usize::from(keep);
+        }
+        (self.len, self.repeated, self.scale, self.min) = (len, repeated, scale, min);
+    }
+
+    /// The marked features and their increments, in the state's order.
+    fn visited(&self) -> (&[u32], &[f64]) {
+        (&self.idx[..self.len], &self.inc[..self.len])
+    }
+
+    /// True when these marks were set with this `scale` and `min` (bit for bit).
+    pub fn fit(&self, scale: f64, min: f64) -> bool {
+        self.scale.to_bits() == scale.to_bits() && self.min.to_bits() == min.to_bits()
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.mark.capacity() * std::mem::size_of::<[u32; 2]>()
+            + self.idx.capacity() * 4
+            + self.inc.capacity() * 8
+    }
+}
+
+/// A stamp no generation takes (generations start at 1).
+const NEVER: u32 = 0;
+
 /// Sparse eligibility traces of one learner.
 ///
 /// Equality compares the shape and the live entries (feature, action, value, in order) only.
 #[derive(Clone, Debug)]
 pub struct Traces {
-    /// Per feature: `[generation stamp, position in the visit]`.
-    mark: Vec<[u32; 2]>,
+    n_features: u32,
     n_actions: u32,
-    generation: u32,
     entries: Vec<Entry>,
+    /// The marks of this learner's own visits ([`step`](Self::step)).
+    marks: Marks,
+    /// Per position of a visit's marks: set once an entry took its increment.
+    refreshed: Vec<u64>,
 }
 
 impl PartialEq for Traces {
     fn eq(&self, other: &Self) -> bool {
-        self.mark.len() == other.mark.len()
+        self.n_features == other.n_features
             && self.n_actions == other.n_actions
             && self.entries.len() == other.entries.len()
             && self.entries.iter().zip(&other.entries).all(|(a, b)| {
@@ -86,10 +173,11 @@ impl Traces {
             "trace table too large"
         );
         Self {
-            mark: vec![[CONSUMED, 0]; n_features],
+            n_features: n_features as u32,
             n_actions: n_actions as u32,
-            generation: 1,
             entries: Vec::new(),
+            marks: Marks::new(n_features),
+            refreshed: Vec::new(),
         }
     }
 
@@ -111,19 +199,16 @@ impl Traces {
         self.entries.is_empty()
     }
 
-    /// Bytes held (marks plus entry capacity).
-    pub fn memory_bytes(&self) -> usize {
-        self.mark.capacity() * std::mem::size_of::<[u32; 2]>()
-            + self.entries.capacity() * std::mem::size_of::<Entry>()
+    /// The marks of the latest [`step`](Self::step), for a learner visiting the same state.
+    pub fn marks(&self) -> &Marks {
+        &self.marks
     }
 
-    /// Invalidates every mark (a new generation).
-    fn new_generation(&mut self) {
-        if self.generation == u32::MAX {
-            self.mark.iter_mut().for_each(|m| *m = [CONSUMED, 0]);
-            self.generation = CONSUMED;
-        }
-        self.generation += 1;
+    /// Bytes held (marks plus entry capacity).
+    pub fn memory_bytes(&self) -> usize {
+        self.marks.memory_bytes()
+            + self.refreshed.capacity() * 8
+            + self.entries.capacity() * std::mem::size_of::<Entry>()
     }
 
     /// Removes every entry.
@@ -134,14 +219,14 @@ impl Traces {
     /// Panics unless `weights` holds the whole table (what the pass relies on).
     fn check_table(&self, weights: &[f64]) {
         assert!(
-            weights.len() >= self.mark.len() * self.n_actions as usize,
+            weights.len() >= self.n_features as usize * self.n_actions as usize,
             "weight table too short"
         );
     }
 
     /// The weight index of `(feature, action)`; panics when either is out of range.
     fn cell(&self, feature: u32, action: u32) -> u32 {
-        assert!((feature as usize) < self.mark.len() && action < self.n_actions);
+        assert!(feature < self.n_features && action < self.n_actions);
         feature * self.n_actions + action
     }
 
@@ -167,60 +252,81 @@ impl Traces {
     /// entry, then `e *= decay`, dropping entries whose magnitude falls below `min`; in one
     /// pass over the entries (module doc).
     pub fn step(&mut self, v: Visit<'_>, weights: &mut [f64], step: f64, decay: f64, min: f64) {
-        assert!(v.action < self.n_actions, "action out of range");
+        let mut marks = std::mem::replace(&mut self.marks, Marks::new(0));
+        marks.set(v.idx, v.phi, v.scale, min);
+        self.step_marked(&marks, v.action, v.kind, weights, step, decay);
+        self.marks = marks;
+    }
+
+    /// [`step`](Self::step) with the visit already marked (by this learner's or another's
+    /// [`marks`](Self::marks)) with the `scale` and `min` this step would use; panics if the
+    /// marks are over another number of features.
+    pub fn step_marked(
+        &mut self,
+        marks: &Marks,
+        action: u32,
+        kind: TraceKind,
+        weights: &mut [f64],
+        step: f64,
+        decay: f64,
+    ) {
+        assert!(action < self.n_actions, "action out of range");
+        assert_eq!(
+            marks.mark.len(),
+            self.n_features as usize,
+            "marks of another table"
+        );
         self.check_table(weights);
-        self.new_generation();
-        let g = self.generation;
-        let mut repeated = false;
-        for (k, (&j, &p)) in v.idx.iter().zip(v.phi).enumerate() {
-            if p * v.scale >= min {
-                let m = &mut self.mark[j as usize];
-                repeated |= m[0] == g;
-                *m = [g, k as u32];
-            }
-        }
-        if repeated {
-            // A feature listed twice (no feature map does it): visit one by one.
-            for (&j, &p) in v.idx.iter().zip(v.phi) {
-                let p = p * v.scale;
-                if p >= min {
-                    self.visit(j, v.action, p, v.kind);
-                }
+        let min = marks.min;
+        let (idx, inc) = marks.visited();
+        if marks.repeated {
+            for (&j, &p) in idx.iter().zip(inc) {
+                self.visit(j, action, p, kind);
             }
             self.apply_and_decay(weights, step, decay, min);
             return;
         }
-        let (mark, phi, scale, kind, na) =
-            (&mut self.mark[..], v.phi, v.scale, v.kind, self.n_actions);
+        let words = idx.len().div_ceil(64);
+        self.refreshed.clear();
+        self.refreshed.resize(words, 0);
+        let (refreshed, na, g) = (&mut self.refreshed[..], self.n_actions, marks.generation);
+        let per_row = Multiple::new(na);
         let refresh = |cell: u32, e: f64| {
             // An entry of the visited action: its feature's mark, if visited.
-            let m = &mut mark[((cell - v.action) / na) as usize];
+            let m = marks.mark[per_row.quotient(cell - action) as usize];
             if m[0] != g {
                 return e;
             }
-            m[0] = CONSUMED;
-            let p = phi[m[1] as usize] * scale;
+            let k = m[1] as usize;
+            refreshed[k / 64] |= 1 << (k % 64);
+            let p = inc[k];
             match kind {
                 TraceKind::Accumulating => e + p,
                 TraceKind::Replacing => p,
             }
         };
         let pass = Pass { step, decay, min };
-        pass.run(&mut self.entries, weights, v.action, refresh);
-        for (&j, &p) in v.idx.iter().zip(v.phi) {
-            if self.mark[j as usize][0] != g {
-                continue;
+        pass.run(&mut self.entries, weights, action, refresh);
+        // The visited features no entry held, in the state's order.
+        for (w, &taken) in self.refreshed.iter().enumerate() {
+            let mut left = !taken;
+            if w + 1 == words && idx.len() % 64 != 0 {
+                left &= (1 << (idx.len() % 64)) - 1;
             }
-            let p = p * v.scale;
-            let cell = j * na + v.action;
-            weights[cell as usize] += step * p;
-            let value = p * decay;
-            if value.abs() >= min {
-                self.entries.push(Entry {
-                    value,
-                    cell,
-                    action: v.action,
-                });
+            while left != 0 {
+                let k = w * 64 + left.trailing_zeros() as usize;
+                left &= left - 1;
+                let p = inc[k];
+                let cell = idx[k] * na + action;
+                weights[cell as usize] += step * p;
+                let value = p * decay;
+                if value.abs() >= min {
+                    self.entries.push(Entry {
+                        value,
+                        cell,
+                        action,
+                    });
+                }
             }
         }
     }
@@ -259,6 +365,24 @@ impl Traces {
             return None;
         }
         Some(t)
+    }
+}
+
+/// Division of exact multiples of `d` by a multiply: `x = j d` with `x < 2^32` gives
+/// `x * ceil(2^32 / d) = j 2^32 + j r` with `r < d`, and `j r < j d < 2^32`, so the top
+/// half is `j`. A `div` would cost the refresh of an entry several times more.
+#[derive(Clone, Copy)]
+struct Multiple(u64);
+
+impl Multiple {
+    fn new(d: u32) -> Self {
+        Self((1u64 << 32).div_ceil(u64::from(d)))
+    }
+
+    /// `x / d` for `x` a multiple of `d` (below `2^32`; `x * ceil(2^32 / d) < 2^64`).
+    #[inline(always)]
+    fn quotient(self, x: u32) -> u32 {
+        ((u64::from(x) * self.0) >> 32) as u32
     }
 }
 
@@ -360,6 +484,56 @@ mod tests {
             assert!(t.triples().all(|e| e.2.is_normal()));
         }
         assert!(t.is_empty());
+    }
+
+    /// Learners that see the same state step with one learner's marks as they would with
+    /// their own: the same entries and weights, bit for bit, for both kinds and for a
+    /// feature listed twice.
+    #[test]
+    fn shared_marks_step_as_own_marks() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (nf, na) = (300, 7);
+        for kind in [TraceKind::Accumulating, TraceKind::Replacing] {
+            let mut own: Vec<Traces> = (0..3).map(|_| Traces::new(nf, na)).collect();
+            let mut shared = own.clone();
+            let mut w_own = vec![vec![0.0; nf * na]; 3];
+            let mut w_shared = w_own.clone();
+            for t in 0..1500 {
+                let mut idx: Vec<u32> = (0..rng.gen_range(0..90))
+                    .map(|_| rng.gen_range(0..nf as u32))
+                    .collect();
+                if t % 40 != 0 {
+                    idx.sort_unstable();
+                    idx.dedup();
+                }
+                let phi: Vec<f64> = idx.iter().map(|_| rng.gen_range(0.0..0.01)).collect();
+                for m in 0..3 {
+                    let action = rng.gen_range(0..na as u32);
+                    let step = rng.gen_range(-1.0..1.0);
+                    let v = Visit {
+                        idx: &idx,
+                        phi: &phi,
+                        scale: 0.9,
+                        action,
+                        kind,
+                    };
+                    own[m].step(v, &mut w_own[m], step, 0.7, 1e-3);
+                    if m == 0 {
+                        shared[0].step(v, &mut w_shared[0], step, 0.7, 1e-3);
+                    } else {
+                        let (head, tail) = shared.split_at_mut(m);
+                        let marks = head[0].marks();
+                        assert!(marks.fit(0.9, 1e-3) && !marks.fit(1.0, 1e-3));
+                        tail[0].step_marked(marks, action, kind, &mut w_shared[m], step, 0.7);
+                    }
+                    assert_eq!(own[m], shared[m], "step {t}, learner {m}");
+                    let same = w_own[m].iter().zip(&w_shared[m]);
+                    assert!(same.clone().all(|(a, b)| a.to_bits() == b.to_bits()));
+                }
+            }
+            assert!(own.iter().all(|t| !t.is_empty()));
+        }
     }
 
     /// The one-pass step against visiting one feature at a time and then applying: the

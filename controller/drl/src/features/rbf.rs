@@ -192,6 +192,77 @@ impl RbfGrid {
     }
 }
 
+/// Most candidates per axis that [`RbfGrid::ball3`] takes: radii below 3.5 spacings.
+const BALL3_CANDIDATES: usize = 8;
+
+impl RbfGrid {
+    /// [`walk`](Self::walk) of a sparse three-axis grid without a branch on the data: every
+    /// candidate of the bounding box is written, and the output advances past the kept ones.
+    /// A candidate `t` is kept when `u - h <= t <= u + h`, which for an integer `t` is
+    /// exactly `walk`'s `ceil(u - h) <= t <= floor(u + h)` with the same `h`, and the values,
+    /// products and partial sums are `walk`'s in its order, so the cores and their bits are
+    /// the same (`ball3_equals_walk`). The walk's loops end where the data says, a
+    /// misprediction a row; this costs a third of it. `None` for other grids.
+    fn ball3(&self, s: &Scratch, out_idx: &mut Vec<u32>, out_phi: &mut Vec<f64>) -> Option<f64> {
+        let r2 = self.radius2();
+        let n = [0, 1, 2].map(|d| s.off.get(d + 1).map_or(0, |e| e - s.off[d]));
+        if s.lo.len() != 3
+            || r2.is_infinite()
+            || n.iter().any(|&n| n > BALL3_CANDIDATES)
+            || s.u.iter().any(|u| !u.is_finite())
+        {
+            return None;
+        }
+        let axis = |d: usize| {
+            let range = s.off[d]..s.off[d + 1];
+            (&s.g[range.clone()], &s.sq[range], s.u[d] - s.lo[d] as f64)
+        };
+        let ((g0, sq0, u0), (g1, sq1, u1), (g2, sq2, u2)) = (axis(0), axis(1), axis(2));
+        let within = |u: f64, rem: f64, t: usize| {
+            let h = rem.max(0.0).sqrt();
+            u - h <= t as f64 && t as f64 <= u + h
+        };
+        let count = [1, 2].map(|d| self.config.axes[d].count as u32);
+        let lo = [0, 1, 2].map(|d| s.lo[d] as u32);
+        let start = out_idx.len();
+        let slots = start + n[0] * n[1] * n[2];
+        out_idx.resize(slots, 0);
+        out_phi.resize(slots, 0.0);
+        let (oi, op) = (&mut out_idx[..], &mut out_phi[..]);
+        let mut len = start;
+        let mut total = 0.0;
+        for i in 0..n[0] {
+            if !within(u0, r2, i) {
+                continue;
+            }
+            let (q0, p0) = (sq0[i], g0[i]);
+            let base_i = (lo[0] + i as u32) * count[0];
+            let mut sum_i = 0.0;
+            for j in 0..n[1] {
+                let kept_j = within(u1, r2 - q0, j);
+                let (q, p) = (q0 + sq1[j], p0 * g1[j]);
+                let base = (base_i + lo[1] + j as u32) * count[1] + lo[2];
+                let h = (r2 - q).max(0.0).sqrt();
+                let mut row = 0.0;
+                for (t, (&gt, _)) in g2.iter().zip(sq2).enumerate() {
+                    let kept = kept_j && u2 - h <= t as f64 && t as f64 <= u2 + h;
+                    let v = p * gt;
+                    oi[len] = base + t as u32;
+                    op[len] = v;
+                    // `v` or +0.0 (which leaves the sum as it is) by a mask, not a branch.
+                    row += f64::from_bits(v.to_bits() & u64::from(kept).wrapping_neg());
+                    len += usize::from(kept);
+                }
+                sum_i += row;
+            }
+            total += sum_i;
+        }
+        out_idx.truncate(len);
+        out_phi.truncate(len);
+        Some(total)
+    }
+}
+
 /// Pushes the cores `base + t` with values `phi * g[t]`; returns their sum, added in order.
 #[inline(always)]
 fn leaf(base: u32, phi: f64, g: &[f64], out_idx: &mut Vec<u32>, out_phi: &mut Vec<f64>) -> f64 {
@@ -224,7 +295,10 @@ impl FeatureMap for RbfGrid {
         idx.clear();
         phi.clear();
         self.candidates(x, scratch);
-        let mut total = self.walk(scratch, 0, 0, 0.0, 1.0, idx, phi);
+        let mut total = match self.ball3(scratch, idx, phi) {
+            Some(total) => total,
+            None => self.walk(scratch, 0, 0, 0.0, 1.0, idx, phi),
+        };
         if idx.is_empty() {
             // The ball holds no core: keep the nearest one.
             let (mut j, mut p) = (0u32, 1.0);
@@ -269,6 +343,59 @@ mod tests {
             normalised,
             support,
         })
+    }
+
+    /// The branch-free ball of three axes against the walk: the same cores, values and sum,
+    /// bit for bit, over radii from below the nearest-core fallback to the largest it takes,
+    /// at random states and at states on the grid, on half spacings and at a radius exactly.
+    #[test]
+    fn ball3_equals_walk() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut scratch = Scratch::default();
+        let (mut walked, mut balled) = ((vec![], vec![]), (vec![], vec![]));
+        let mut cores = 0;
+        for radius in [0.4, 1.0, 1.5, 2.0, DEFAULT_RADIUS, 2.5, 3.0, 3.45] {
+            let grid = kicking(Support::Sparse { radius }, true);
+            let axes = grid.config.axes.clone();
+            for i in 0..3000 {
+                let x: Vec<f64> = axes
+                    .iter()
+                    .map(|a| {
+                        let h = (a.max - a.min) / (a.count - 1) as f64;
+                        let k = rng.gen_range(0..a.count) as f64;
+                        let u = match i % 4 {
+                            0 => rng.gen_range(-0.2..1.2) * (a.count - 1) as f64,
+                            1 => k,
+                            2 => k + 0.5,
+                            _ => k + radius * [1.0, -1.0][rng.gen_range(0..2)],
+                        };
+                        a.min + u * h
+                    })
+                    .collect();
+                grid.candidates(&x, &mut scratch);
+                let (wi, wp) = (&mut walked.0, &mut walked.1);
+                wi.clear();
+                wp.clear();
+                let sum_walk = grid.walk(&scratch, 0, 0, 0.0, 1.0, wi, wp);
+                let (bi, bp) = (&mut balled.0, &mut balled.1);
+                bi.clear();
+                bp.clear();
+                let sum_ball = grid.ball3(&scratch, bi, bp).expect("three axes");
+                assert_eq!(wi, bi, "radius {radius}, x {x:?}");
+                let bits = |v: &[f64]| v.iter().map(|p| p.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(wp), bits(bp), "radius {radius}, x {x:?}");
+                assert_eq!(sum_walk.to_bits(), sum_ball.to_bits());
+                cores += wi.len();
+            }
+        }
+        assert!(cores > 100_000, "{cores} cores");
+        // More than eight candidates an axis, and the dense grid: the walk.
+        let mut out = (vec![], vec![]);
+        for support in [Support::Sparse { radius: 4.0 }, Support::Dense] {
+            let grid = kicking(support, true);
+            grid.candidates(&[400.0, 0.0, 0.0], &mut scratch);
+            assert!(grid.ball3(&scratch, &mut out.0, &mut out.1).is_none());
+        }
     }
 
     #[test]
