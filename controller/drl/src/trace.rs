@@ -59,6 +59,9 @@ pub struct Visit<'a> {
 /// is one increment.
 #[derive(Clone, Debug)]
 pub struct Marks {
+    n_features: usize,
+    /// Empty until the first [`set`](Self::set): a learner that always takes another's
+    /// marks never holds a table.
     mark: Vec<[u32; 2]>,
     generation: u32,
     /// The marked features and their increments: the first `len` of `idx` and `inc`.
@@ -75,7 +78,8 @@ impl Marks {
     /// Marks over `n_features` features, none set.
     pub fn new(n_features: usize) -> Self {
         Self {
-            mark: vec![[NEVER, 0]; n_features],
+            n_features,
+            mark: Vec::new(),
             generation: NEVER + 1,
             idx: Vec::new(),
             inc: Vec::new(),
@@ -89,6 +93,9 @@ impl Marks {
     /// Marks the features of `idx` (with activations `phi`) whose `phi * scale >= min`;
     /// panics if a feature is out of range.
     pub fn set(&mut self, idx: &[u32], phi: &[f64], scale: f64, min: f64) {
+        if self.mark.len() != self.n_features {
+            self.mark = vec![[NEVER, 0]; self.n_features];
+        }
         if self.generation == u32::MAX {
             self.mark.iter_mut().for_each(|m| *m = [NEVER, 0]);
             self.generation = NEVER;
@@ -272,8 +279,7 @@ impl Traces {
     ) {
         assert!(action < self.n_actions, "action out of range");
         assert_eq!(
-            marks.mark.len(),
-            self.n_features as usize,
+            marks.n_features, self.n_features as usize,
             "marks of another table"
         );
         self.check_table(weights);
