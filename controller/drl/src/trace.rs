@@ -30,9 +30,26 @@ pub enum TraceKind {
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     value: f64,
-    /// Index of the weight: `feature * n_actions + action`.
-    cell: u32,
-    action: u32,
+    /// The index of the weight, `feature * n_actions + action`, in the low half and the
+    /// action in the high half: one load and one store move both.
+    key: u64,
+}
+
+impl Entry {
+    fn new(value: f64, cell: u32, action: u32) -> Self {
+        Self {
+            value,
+            key: u64::from(cell) | u64::from(action) << 32,
+        }
+    }
+
+    fn cell(self) -> u32 {
+        self.key as u32
+    }
+
+    fn action(self) -> u32 {
+        (self.key >> 32) as u32
+    }
 }
 
 /// The visit of one step: the state's active features and the action taken.
@@ -165,9 +182,11 @@ impl PartialEq for Traces {
         self.n_features == other.n_features
             && self.n_actions == other.n_actions
             && self.entries.len() == other.entries.len()
-            && self.entries.iter().zip(&other.entries).all(|(a, b)| {
-                (a.cell, a.action, a.value.to_bits()) == (b.cell, b.action, b.value.to_bits())
-            })
+            && self
+                .entries
+                .iter()
+                .zip(&other.entries)
+                .all(|(a, b)| (a.key, a.value.to_bits()) == (b.key, b.value.to_bits()))
     }
 }
 
@@ -193,7 +212,7 @@ impl Traces {
         let na = self.n_actions;
         self.entries
             .iter()
-            .map(move |e| ((e.cell - e.action) / na, e.action, e.value))
+            .map(move |e| ((e.cell() - e.action()) / na, e.action(), e.value))
     }
 
     /// Number of live entries.
@@ -241,16 +260,12 @@ impl Traces {
     /// search: for tests and snapshot restore; a learning step uses [`step`](Self::step)).
     pub fn visit(&mut self, feature: u32, action: u32, phi: f64, kind: TraceKind) {
         let cell = self.cell(feature, action);
-        match self.entries.iter_mut().find(|e| e.cell == cell) {
+        match self.entries.iter_mut().find(|e| e.cell() == cell) {
             Some(e) => match kind {
                 TraceKind::Accumulating => e.value += phi,
                 TraceKind::Replacing => e.value = phi,
             },
-            None => self.entries.push(Entry {
-                value: phi,
-                cell,
-                action,
-            }),
+            None => self.entries.push(Entry::new(phi, cell, action)),
         }
     }
 
@@ -327,11 +342,7 @@ impl Traces {
                 weights[cell as usize] += step * p;
                 let value = p * decay;
                 if value.abs() >= min {
-                    self.entries.push(Entry {
-                        value,
-                        cell,
-                        action,
-                    });
+                    self.entries.push(Entry::new(value, cell, action));
                 }
             }
         }
@@ -360,11 +371,7 @@ impl Traces {
             }
             let cell = t.cell(f, a);
             cells.push(cell);
-            t.entries.push(Entry {
-                value: v,
-                cell,
-                action: a,
-            });
+            t.entries.push(Entry::new(v, cell, a));
         }
         cells.sort_unstable();
         if cells.windows(2).any(|w| w[0] == w[1]) {
@@ -420,12 +427,9 @@ impl Pass {
         let es = &mut entries[..];
         let mut kept = 0;
         for i in 0..es.len() {
-            let Entry {
-                mut value,
-                cell,
-                action,
-            } = es[i];
-            if action == visited {
+            let Entry { mut value, key } = es[i];
+            let cell = key as u32;
+            if (key >> 32) as u32 == visited {
                 value = refresh(cell, value);
             }
             // SAFETY: every entry's cell is below `n_features * n_actions` (`Traces::cell`
@@ -435,13 +439,7 @@ impl Pass {
             value *= self.decay;
             // SAFETY: `kept <= i < es.len()` (kept grows by at most one per entry), so this
             // is in bounds: in place, or moved down over a dropped entry.
-            unsafe {
-                *es.get_unchecked_mut(kept) = Entry {
-                    value,
-                    cell,
-                    action,
-                }
-            };
+            unsafe { *es.get_unchecked_mut(kept) = Entry { value, key } };
             kept += usize::from(value.abs() >= self.min);
         }
         entries.truncate(kept);
