@@ -16,13 +16,14 @@
 //! - [`features`]: Gaussian RBF grids (sparse or dense) and tabular grids behind
 //!   [`features::FeatureMap`].
 //! - [`sarsa::Learner`]: one SARSA(lambda) learner, feature-major weights and sparse
-//!   [`trace::Traces`].
+//!   [`trace::Traces`] (the learners that see the same state share one step's
+//!   [`trace::Marks`]).
 //! - [`transfer`]: epsilon-greedy or softmax, random greedy ties, CoSh and NeASh selection
 //!   (the choices are in [`ExplorationParams`]: [`DrawSharing`], [`ExplorationRule`],
 //!   [`NeashExploit`], [`NeashSpread`]); [`schedule::Decay`]: the epsilon, tau and beta
 //!   schedules; [`actions`]: action sets and the joint set of CRL.
 //! - [`policy_file`]: policies and snapshots as serde values in a checked `frame`.
-//! - [`bench`]: a synthetic kicking workload for `cargo bench` and `naodrl bench`.
+//! - [`bench`](mod@bench): a synthetic kicking workload for `cargo bench` and `naodrl bench`.
 //!
 //! # Example
 //!
