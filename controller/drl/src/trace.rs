@@ -490,6 +490,26 @@ mod tests {
         assert!(t.is_empty());
     }
 
+    /// Up to `len` random features below `nf` with activations below `phi_max`; distinct
+    /// and in order unless `repeats` (then a feature may be listed twice).
+    fn random_visit(
+        rng: &mut impl rand::Rng,
+        nf: usize,
+        len: usize,
+        repeats: bool,
+        phi_max: f64,
+    ) -> (Vec<u32>, Vec<f64>) {
+        let mut idx: Vec<u32> = (0..rng.gen_range(0..len))
+            .map(|_| rng.gen_range(0..nf as u32))
+            .collect();
+        if !repeats {
+            idx.sort_unstable();
+            idx.dedup();
+        }
+        let phi = idx.iter().map(|_| rng.gen_range(0.0..phi_max)).collect();
+        (idx, phi)
+    }
+
     /// Learners that see the same state step with one learner's marks as they would with
     /// their own: the same entries and weights, bit for bit, for both kinds and for a
     /// feature listed twice.
@@ -504,14 +524,7 @@ mod tests {
             let mut w_own = vec![vec![0.0; nf * na]; 3];
             let mut w_shared = w_own.clone();
             for t in 0..1500 {
-                let mut idx: Vec<u32> = (0..rng.gen_range(0..90))
-                    .map(|_| rng.gen_range(0..nf as u32))
-                    .collect();
-                if t % 40 != 0 {
-                    idx.sort_unstable();
-                    idx.dedup();
-                }
-                let phi: Vec<f64> = idx.iter().map(|_| rng.gen_range(0.0..0.01)).collect();
+                let (idx, phi) = random_visit(&mut rng, nf, 90, t % 40 == 0, 0.01);
                 for m in 0..3 {
                     let action = rng.gen_range(0..na as u32);
                     let step = rng.gen_range(-1.0..1.0);
@@ -552,14 +565,7 @@ mod tests {
             let (mut fast, mut slow) = (Traces::new(nf, na), Traces::new(nf, na));
             let (mut wf, mut ws) = (vec![0.0; nf * na], vec![0.0; nf * na]);
             for t in 0..2000 {
-                let mut idx: Vec<u32> = (0..rng.gen_range(0..12))
-                    .map(|_| rng.gen_range(0..nf as u32))
-                    .collect();
-                if t % 50 != 0 {
-                    idx.sort_unstable();
-                    idx.dedup();
-                }
-                let phi: Vec<f64> = idx.iter().map(|_| rng.gen_range(0.0..0.5)).collect();
+                let (idx, phi) = random_visit(&mut rng, nf, 12, t % 50 == 0, 0.5);
                 let v = Visit {
                     idx: &idx,
                     phi: &phi,
