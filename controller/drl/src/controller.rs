@@ -461,6 +461,7 @@ impl Controller {
             u.learner.set_weights(&t.weights);
             u.set_run_state(s).map_err(PolicyError::Corrupt)?;
         }
+        c.sys.check_shared_pending().map_err(PolicyError::Corrupt)?;
         c.set_episode(file.episode);
         c.learning = state.learning;
         c.pending = state.pending;

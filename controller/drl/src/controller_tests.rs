@@ -87,6 +87,32 @@ fn snapshot_restore_continues_bit_for_bit() {
     }
 }
 
+/// The agents that share a state share their update's marks, so a snapshot whose shared
+/// pending states differ (valid for each agent alone) is refused, and one that agrees loads.
+#[test]
+fn restore_refuses_shared_agents_with_other_pending_states() {
+    let xs = inputs(4, 600);
+    let mut a = Controller::new(hq(Scheme::Ind), 3).unwrap();
+    run(&mut a, &xs[..317]);
+    let snap = a.snapshot();
+    let (file, mut state) = crate::policy_file::decode_snapshot(&snap).unwrap();
+    assert!(!state.units[2].prev_phi.is_empty());
+    let mut c = Controller::new(hq(Scheme::Ind), 3).unwrap();
+    let same =
+        crate::policy_file::encode_snapshot(&file.config, file.episode, &a.weights(), &state);
+    c.restore(&same).unwrap();
+    state.units[2].prev_phi[0] *= 0.5;
+    let other =
+        crate::policy_file::encode_snapshot(&file.config, file.episode, &a.weights(), &state);
+    let e = c.restore(&other).unwrap_err();
+    assert!(matches!(e, PolicyError::Corrupt(_)), "{e}");
+    assert!(
+        e.to_string().contains("agent 2 differs from agent 0"),
+        "{e}"
+    );
+    assert_eq!(c.snapshot(), snap, "a refused restore changes nothing");
+}
+
 #[test]
 fn policy_round_trip_and_rejections() {
     let xs = inputs(3, 1500);

@@ -321,6 +321,25 @@ impl Unit {
 }
 
 impl System {
+    /// `Err` unless every unit that shares an earlier one's state also holds its pending
+    /// state, bit for bit (a restored snapshot: the shared update takes that unit's marks).
+    pub fn check_shared_pending(&self) -> Result<(), String> {
+        let bits = |s: &ActiveSet| {
+            let phi = s.phi.iter().map(|p| p.to_bits());
+            (s.idx.clone(), phi.collect::<Vec<_>>(), s.norm.to_bits())
+        };
+        for (m, u) in self.units.iter().enumerate() {
+            if let Some(k) = u.share {
+                if bits(&u.prev) != bits(&self.units[k].prev) {
+                    return Err(format!(
+                        "the pending state of agent {m} differs from agent {k}'s, whose state it shares"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Q of every action of unit `unit` at `obs` (no state changed).
     pub fn q_values(&self, unit: usize, obs: &[f64]) -> Option<Vec<f64>> {
         let u = self.units.get(unit)?;
