@@ -322,15 +322,12 @@ impl Unit {
 
 impl System {
     /// `Err` unless every unit that shares an earlier one's state also holds its pending
-    /// state, bit for bit (a restored snapshot: the shared update takes that unit's marks).
+    /// state (a restored snapshot: the shared update takes that unit's marks). The values
+    /// are finite ([`Unit::set_run_state`] checks them), so `==` is equality of the marks.
     pub fn check_shared_pending(&self) -> Result<(), String> {
-        let bits = |s: &ActiveSet| {
-            let phi = s.phi.iter().map(|p| p.to_bits());
-            (s.idx.clone(), phi.collect::<Vec<_>>(), s.norm.to_bits())
-        };
         for (m, u) in self.units.iter().enumerate() {
             if let Some(k) = u.share {
-                if bits(&u.prev) != bits(&self.units[k].prev) {
+                if u.prev != self.units[k].prev {
                     return Err(format!(
                         "the pending state of agent {m} differs from agent {k}'s, whose state it shares"
                     ));

@@ -124,9 +124,8 @@ impl Marks {
             self.idx.resize(n, 0);
             self.inc.resize(n, 0.0);
         }
-        // Locals and a conditional move, not pushes and a branch: the kept count and the
-        // flag then stay in registers, and whether a core is kept is a coin toss near the
-        // ball's rim.
+        // Slices and a conditional move rather than pushes and a branch on whether a core
+        // is kept (a coin toss near the ball's rim); measured the same as the pushes.
         let (mark, out_idx, out_inc) = (&mut self.mark[..], &mut self.idx[..n], &mut self.inc[..n]);
         let (mut len, mut repeated) = (0, false);
         for (&j, &p) in idx.iter().zip(phi) {

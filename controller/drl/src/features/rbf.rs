@@ -201,8 +201,8 @@ impl RbfGrid {
     /// A candidate `t` is kept when `u - h <= t <= u + h`, which for an integer `t` is
     /// exactly `walk`'s `ceil(u - h) <= t <= floor(u + h)` with the same `h`, and the values,
     /// products and partial sums are `walk`'s in its order, so the cores and their bits are
-    /// the same (`ball3_equals_walk`). The walk's loops end where the data says, a
-    /// misprediction a row; this costs a third of it. `None` for other grids.
+    /// the same (`ball3_equals_walk`). The walk's loops end where the data says; here only
+    /// the output position depends on it. `None` for other grids.
     fn ball3(&self, s: &Scratch, out_idx: &mut Vec<u32>, out_phi: &mut Vec<f64>) -> Option<f64> {
         let r2 = self.radius2();
         let n = [0, 1, 2].map(|d| s.off.get(d + 1).map_or(0, |e| e - s.off[d]));
@@ -217,11 +217,11 @@ impl RbfGrid {
             let range = s.off[d]..s.off[d + 1];
             (&s.g[range.clone()], &s.sq[range], s.u[d] - s.lo[d] as f64)
         };
-        let ((g0, sq0, u0), (g1, sq1, u1), (g2, sq2, u2)) = (axis(0), axis(1), axis(2));
-        let within = |u: f64, rem: f64, t: usize| {
-            let h = rem.max(0.0).sqrt();
-            u - h <= t as f64 && t as f64 <= u + h
-        };
+        let ((g0, sq0, u0), (g1, sq1, u1), (g2, _, u2)) = (axis(0), axis(1), axis(2));
+        // `walk`'s half-width of the kept run when `rem` of the squared radius is left.
+        let half = |rem: f64| rem.max(0.0).sqrt();
+        let within = |u: f64, h: f64, t: usize| u - h <= t as f64 && t as f64 <= u + h;
+        let h0 = half(r2);
         let count = [1, 2].map(|d| self.config.axes[d].count as u32);
         let lo = [0, 1, 2].map(|d| s.lo[d] as u32);
         let start = out_idx.len();
@@ -232,20 +232,21 @@ impl RbfGrid {
         let mut len = start;
         let mut total = 0.0;
         for i in 0..n[0] {
-            if !within(u0, r2, i) {
+            if !within(u0, h0, i) {
                 continue;
             }
             let (q0, p0) = (sq0[i], g0[i]);
+            let h1 = half(r2 - q0);
             let base_i = (lo[0] + i as u32) * count[0];
             let mut sum_i = 0.0;
             for j in 0..n[1] {
-                let kept_j = within(u1, r2 - q0, j);
+                let kept_j = within(u1, h1, j);
                 let (q, p) = (q0 + sq1[j], p0 * g1[j]);
                 let base = (base_i + lo[1] + j as u32) * count[1] + lo[2];
-                let h = (r2 - q).max(0.0).sqrt();
+                let h2 = half(r2 - q);
                 let mut row = 0.0;
-                for (t, (&gt, _)) in g2.iter().zip(sq2).enumerate() {
-                    let kept = kept_j && u2 - h <= t as f64 && t as f64 <= u2 + h;
+                for (t, &gt) in g2.iter().enumerate() {
+                    let kept = kept_j && within(u2, h2, t);
                     let v = p * gt;
                     oi[len] = base + t as u32;
                     op[len] = v;
