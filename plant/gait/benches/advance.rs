@@ -30,15 +30,21 @@ fn bench(c: &mut Criterion) {
             black_box(g.phase())
         })
     });
-    c.bench_function("advance/5ms+queries", |b| {
+    c.bench_function("advance/5ms+frame", |b| {
         b.iter(|| {
             next(&mut g);
             g.advance(black_box(0.005), &p);
-            // What a plant reads each physics step: the feet and shins for the contacts.
+            // What a plant reads each physics step: the feet, shins and body, in one frame.
+            black_box(g.frame())
+        })
+    });
+    c.bench_function("frame", |b| b.iter(|| black_box(black_box(&g).frame())));
+    c.bench_function("getters/feet+knees", |b| {
+        b.iter(|| {
+            let g = black_box(&g);
             let feet = [g.foot(Side::Left), g.foot(Side::Right)];
-            let vel = [g.foot_velocity(Side::Left), g.foot_velocity(Side::Right)];
             let knees = [g.knee(Side::Left), g.knee(Side::Right)];
-            black_box((feet, vel, knees, g.pose()))
+            black_box((feet, knees))
         })
     });
 }

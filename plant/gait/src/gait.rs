@@ -15,16 +15,16 @@
 //!   **Standing**. The zero step before it was planned
 //!   knowing the stop, so the divergent component arrives at the feet's midpoint.
 
-use nalgebra::{
-    Isometry2, Isometry3, Point2, Point3, Translation2, Translation3, UnitComplex, UnitQuaternion,
-    Vector2, Vector3,
-};
+use nalgebra::{Isometry2, Vector2};
 use serde::{Deserialize, Serialize};
+
+mod frame;
+
+pub use frame::Frame;
 
 use crate::lipm::{pendulum, pivot_for, stop, Motion};
 use crate::steps::{first_swing, landing, next_request, step_for, Side};
-use crate::swing::{planted, swing, SwingState};
-use crate::{ik, GaitParams};
+use crate::GaitParams;
 
 /// What the walk is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -300,45 +300,9 @@ impl Gait {
         }
     }
 
-    /// The swing foot's state, while one swings.
-    fn swinging(&self, side: Side) -> Option<SwingState> {
-        (self.mode == Mode::Walking && side != self.support).then(|| {
-            let from = &self.feet[side.index()];
-            swing(from, &self.landing, self.lift, self.duration, self.phase())
-        })
-    }
-
-    /// The torso's yaw (halfway between the feet's) and its rate.
-    fn yaw(&self) -> (UnitComplex<f64>, f64) {
-        let support = self.feet[self.support.index()].rotation;
-        let (other, rate) = match self.swinging(self.support.other()) {
-            Some(s) => (s.yaw, s.yaw_rate),
-            None => (self.feet[self.support.other().index()].rotation, 0.0),
-        };
-        (
-            support * UnitComplex::new(0.5 * support.angle_to(&other)),
-            0.5 * rate,
-        )
-    }
-
     /// What the walk is doing.
     pub fn mode(&self) -> Mode {
         self.mode
-    }
-
-    /// The body (the torso's ground projection, at the CoM) in the field frame: position mm,
-    /// heading halfway between the feet's.
-    pub fn pose(&self) -> Isometry2<f64> {
-        let m = self.motion();
-        Isometry2::from_parts(Translation2::from(m.pos), self.yaw().0)
-    }
-
-    /// The executed body velocity in the body frame: `[vx mm/s, vy mm/s, vtheta rad/s]` (the
-    /// CoM's, so it sways; [`Self::request`] gives the mean).
-    pub fn velocity(&self) -> [f64; 3] {
-        let (yaw, rate) = self.yaw();
-        let v = yaw.inverse() * self.motion().vel;
-        [v.x, v.y, rate]
     }
 
     /// The current step's request `[x mm, y mm, turn rad]` (x a step; y and turn a two-step
@@ -346,84 +310,6 @@ impl Gait {
     /// `step_duration`.
     pub fn request(&self) -> [f64; 3] {
         self.request
-    }
-
-    /// The CoM, mm (at the pendulum height).
-    pub fn com(&self) -> Point3<f64> {
-        let m = self.motion().pos;
-        Point3::new(m.x, m.y, self.body.pendulum_height)
-    }
-
-    /// The CoM's velocity, mm/s (horizontal: the pendulum keeps its height).
-    pub fn com_velocity(&self) -> Vector3<f64> {
-        let v = self.motion().vel;
-        Vector3::new(v.x, v.y, 0.0)
-    }
-
-    /// The zero moment point on the ground, mm: the pendulum's pivot in single support and
-    /// in the start, `x - Tc^2 x''` in the stop, the CoM when standing.
-    pub fn zmp(&self) -> Point2<f64> {
-        let m = self.motion();
-        Point2::from(match self.mode {
-            Mode::Standing => m.pos,
-            Mode::Starting | Mode::Walking => self.pivot,
-            Mode::Stopping => m.pos - m.acc * (self.tc * self.tc),
-        })
-    }
-
-    /// NAO's torso frame: upright, at the body's heading, `hip_offset_z` above the hips, which
-    /// sit `hip_height` above the ground under the CoM.
-    pub fn torso(&self) -> Isometry3<f64> {
-        let m = self.motion().pos;
-        let z = self.body.hip_height + self.body.hip_offset_z;
-        Isometry3::from_parts(
-            Translation3::new(m.x, m.y, z),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw().0.angle()),
-        )
-    }
-
-    /// A hip joint: `hip_offset_y` to its side of the body, at `hip_height`.
-    pub fn hip(&self, side: Side) -> Point3<f64> {
-        let m = self.motion().pos;
-        let s = self.yaw().0 * Vector2::new(0.0, side.sign() * self.body.hip_offset_y);
-        Point3::new(m.x + s.x, m.y + s.y, self.body.hip_height)
-    }
-
-    /// The sole centre's pose (`z = 0` when planted, level), mm.
-    pub fn foot(&self, side: Side) -> Isometry3<f64> {
-        match self.swinging(side) {
-            Some(s) => s.pose(),
-            None => planted(&self.feet[side.index()]),
-        }
-    }
-
-    /// The sole centre's velocity, mm/s (0 when planted), from the path's derivative.
-    pub fn foot_velocity(&self, side: Side) -> Vector3<f64> {
-        self.swinging(side).map_or(Vector3::zeros(), |s| s.vel)
-    }
-
-    /// The foot's yaw rate, rad/s (0 when planted).
-    pub fn foot_yaw_rate(&self, side: Side) -> f64 {
-        self.swinging(side).map_or(0.0, |s| s.yaw_rate)
-    }
-
-    /// The ankle joint: `sole_forward` behind the sole centre, `foot_height` above it.
-    pub fn ankle(&self, side: Side) -> Point3<f64> {
-        let b = &self.body;
-        self.foot(side) * Point3::new(-b.sole_forward, 0.0, b.foot_height)
-    }
-
-    /// The knee, from the hip and the ankle by two-link inverse kinematics, bent forward.
-    pub fn knee(&self, side: Side) -> Point3<f64> {
-        let forward = self.torso() * Vector3::x();
-        let b = &self.body;
-        ik::knee(
-            &self.hip(side),
-            &self.ankle(side),
-            &forward,
-            b.thigh,
-            b.tibia,
-        )
     }
 
     /// The support foot (Walking); in the start the foot the weight moves onto, in the stop

@@ -12,7 +12,8 @@
 //!   velocity to track, [`Gait::advance`] moves it by any `dt`. It answers with the body
 //!   ([`Gait::pose`], [`Gait::velocity`], [`Gait::torso`]), the CoM ([`Gait::com`],
 //!   [`Gait::zmp`]), the feet ([`Gait::foot`], [`Gait::foot_velocity`],
-//!   [`Gait::footprint`]) and the legs ([`Gait::hip`], [`Gait::knee`], [`Gait::ankle`]).
+//!   [`Gait::footprint`]) and the legs ([`Gait::hip`], [`Gait::knee`], [`Gait::ankle`]);
+//!   [`Gait::frame`] gives all of them in one [`Frame`], each computed once.
 //! - [`GaitParams`]: step timing, the pendulum, NAO's leg geometry and step limits, each
 //!   default with its source; [`GaitParams::validate`] refuses a bad one with a [`GaitError`].
 //! - [`Mode`] and [`Side`]: the walk's phase kind and the feet.
@@ -68,6 +69,6 @@ mod params;
 pub mod steps;
 mod swing;
 
-pub use gait::{Gait, Mode};
+pub use gait::{Frame, Gait, Mode};
 pub use params::{GaitError, GaitParams};
 pub use steps::Side;
