@@ -3,8 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::field::FieldParams;
+use crate::nao3d::Nao3dParams;
 use crate::params::{RealismParams, WalkParams};
-use crate::tasks::{DribblingParams, KickModel, KickingParams, MountainCarParams};
+use crate::tasks::{DribblingModel, DribblingParams, KickModel, KickingParams, MountainCarParams};
 
 /// A configuration that [`crate::Plant::new`] refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -33,6 +34,9 @@ pub enum ConfigError {
     /// The task's start positions do not fit on the field.
     #[error("task geometry does not fit the field: {0}")]
     Geometry(&'static str),
+    /// The walking engine of `nao-3d` refused its parameters.
+    #[error("nao3d.gait: {0}")]
+    Gait(String),
 }
 
 /// Checks that `value` is finite and inside `[min, max]`.
@@ -158,6 +162,10 @@ pub struct PlantConfig {
     pub realism: RealismParams,
     /// Field and goal geometry (soccer tasks).
     pub field: FieldParams,
+    /// The `nao-3d` body (walking engine, ball physics, camera): when set, the soccer tasks
+    /// run on it instead of the 2D kinematic walk, whose `walk.period` stays the control
+    /// period. `[nao3d]` in TOML.
+    pub nao3d: Option<Nao3dParams>,
 }
 
 impl PlantConfig {
@@ -174,6 +182,14 @@ impl PlantConfig {
         let mut c = Self::with_task(TaskConfig::Kicking(model.params()));
         c.field.goal_half_width = model.goal_half_width();
         c.walk.substeps = model.substeps();
+        c.nao3d = model.is_3d().then(Nao3dParams::default);
+        c
+    }
+
+    /// Ball dribbling under `model`.
+    pub fn dribbling(model: DribblingModel) -> Self {
+        let mut c = Self::with_task(TaskConfig::Dribbling(model.params()));
+        c.nao3d = model.is_3d().then(Nao3dParams::default);
         c
     }
 
@@ -182,6 +198,14 @@ impl PlantConfig {
         self.walk.validate()?;
         self.realism.validate()?;
         self.field.validate()?;
+        if let Some(n) = &self.nao3d {
+            if matches!(self.task, TaskConfig::MountainCar3d(_)) {
+                return Err(ConfigError::Geometry(
+                    "nao3d applies to the soccer tasks only",
+                ));
+            }
+            n.validate(self.walk.period)?;
+        }
         match &self.task {
             TaskConfig::Kicking(p) => p.validate(&self.field),
             TaskConfig::Dribbling(p) => p.validate(&self.field),

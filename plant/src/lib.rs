@@ -49,6 +49,7 @@ mod ball;
 mod config;
 mod field;
 mod metrics;
+pub mod nao3d;
 mod observe;
 mod params;
 mod plant;
@@ -60,6 +61,7 @@ pub use ball::{push, Ball, Push};
 pub use config::{ConfigError, PlantConfig, Task, TaskConfig};
 pub use field::{heading_deg, unit_deg, wrap_deg, BallPath, FieldParams};
 pub use metrics::{DribblingIndices, EndCause, EpisodeMetrics, EpisodeOutcome};
+pub use nao3d::{Frame3d, Nao3dParams};
 pub use observe::{pose_for, Observation};
 pub use params::{
     PerceptionNoise, PushHeading, PushReference, RealismParams, SoccerParams, SpeedNoise,

@@ -9,8 +9,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, PlantConfig, TaskConfig};
 use crate::metrics::{Accumulator, EndCause, EpisodeMetrics, EpisodeOutcome};
+use crate::nao3d::{Frame3d, Head};
 use crate::soccer::{Models, SoccerWorld};
-use crate::tasks::{Dribbling, Kicking, MountainCar, MountainCarParams, TaskStep};
+use crate::tasks::{
+    Dribbling, Dribbling3d, Kicking, Kicking3d, MountainCar, MountainCarParams, TaskStep, World3d,
+};
 
 /// What the plant outputs after a step (contract.md: obs_k, rewards_k, done_k).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -99,6 +102,8 @@ pub enum WorldView {
         ball_velocity: Vector2<f64>,
         /// Target (goal centre or dribbling target) in mm.
         target: Point2<f64>,
+        /// What `nao-3d` adds (None on the 2D models).
+        body: Option<BodyView>,
     },
     /// The 3D mountain car.
     MountainCar {
@@ -109,11 +114,34 @@ pub enum WorldView {
     },
 }
 
+/// The 3D state of a `nao-3d` plant beside its planar readings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyView {
+    /// Ball centre height above the carpet, mm.
+    pub ball_z: f64,
+    /// Left and right sole poses, field frame (mm).
+    pub feet: [nalgebra::Isometry3<f64>; 2],
+    /// Centre of mass, field frame (mm).
+    pub com: nalgebra::Point3<f64>,
+    /// Head joints (deg).
+    pub head: Head,
+    /// The robot's ball estimate (mm): what the learners observe.
+    pub estimate: Point2<f64>,
+    /// The last camera frame saw the ball.
+    pub seen: bool,
+    /// Seconds since the ball was last seen.
+    pub ball_age: f64,
+    /// Steps the walking engine has taken this episode.
+    pub steps: u64,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 enum TaskState {
     Kicking(Kicking),
     Dribbling(Dribbling),
     MountainCar(MountainCar),
+    Kicking3d(Kicking3d),
+    Dribbling3d(Dribbling3d),
 }
 
 /// The RNG's exact position (ChaCha8: seed, stream, word position).
@@ -148,7 +176,7 @@ impl RngState {
 const SNAPSHOT: Format = Format {
     name: "plant snapshot",
     magic: *b"NAODRLPS",
-    version: 5,
+    version: 6,
 };
 
 #[derive(Serialize, Deserialize)]
@@ -251,6 +279,16 @@ impl Plant {
     /// output the action is ignored and a fresh episode starts. Missing or non-finite entries
     /// count as 0 and set [`StepOutput::action_fault`]; this never panics.
     pub fn step(&mut self, action: &[f64]) -> &StepOutput {
+        self.step_recording(action, None)
+    }
+
+    /// [`Self::step`], and on `nao-3d` every physics step of the period pushed to `frames`
+    /// (for pictures of an episode; nothing is pushed on the 2D models or at a reset).
+    pub fn step_recording(
+        &mut self,
+        action: &[f64],
+        frames: Option<&mut Vec<Frame3d>>,
+    ) -> &StepOutput {
         if self.output.done {
             self.episode += 1;
             self.reset();
@@ -266,7 +304,7 @@ impl Plant {
                 fault = true;
             }
         }
-        let s = self.task_step(a);
+        let s = self.task_step(a, frames);
         self.acc.add(&s.rewards);
         self.acc.forward_speed_sum += s.forward_speed;
         self.acc.fault_steps += u64::from(s.fault);
@@ -288,7 +326,22 @@ impl Plant {
         &self.output
     }
 
-    fn task_step(&mut self, a: [f64; 3]) -> TaskStep {
+    fn task_step(&mut self, a: [f64; 3], frames: Option<&mut Vec<Frame3d>>) -> TaskStep {
+        let c = &self.config;
+        let rng = &mut self.rng;
+        let period = c.walk.period;
+        match (&mut self.state, &c.task, &c.nao3d) {
+            (TaskState::Kicking3d(t), TaskConfig::Kicking(p), Some(n)) => {
+                t.step(a, p, n, period, &c.field, rng, frames)
+            }
+            (TaskState::Dribbling3d(t), TaskConfig::Dribbling(p), Some(n)) => {
+                t.step(a, p, n, period, &c.field, rng, frames)
+            }
+            _ => self.task_step_2d(a),
+        }
+    }
+
+    fn task_step_2d(&mut self, a: [f64; 3]) -> TaskStep {
         let c = &self.config;
         let rng = &mut self.rng;
         match (&mut self.state, &c.task) {
@@ -330,20 +383,33 @@ impl Plant {
     fn reset(&mut self) {
         let c = &self.config;
         let rng = &mut self.rng;
-        let obs = match &c.task {
-            TaskConfig::Kicking(p) => {
+        let obs = match (&c.task, &c.nao3d) {
+            (TaskConfig::Kicking(p), Some(n)) => {
+                let pose = Kicking::start_pose(p, &c.field, rng);
+                let t = Kicking3d::at(pose, p, &c.field, n);
+                let obs = t.world.perceived();
+                self.state = TaskState::Kicking3d(t);
+                obs.to_array()
+            }
+            (TaskConfig::Dribbling(p), Some(n)) => {
+                let t = Dribbling3d::at(Dribbling::start_pose(p, rng), p, n);
+                let obs = t.world.perceived();
+                self.state = TaskState::Dribbling3d(t);
+                obs.to_array()
+            }
+            (TaskConfig::Kicking(p), None) => {
                 let t = Kicking::reset(p, &c.field, rng);
                 let obs = t.world.perceive(Models::of(c, &p.soccer), rng);
                 self.state = TaskState::Kicking(t);
                 obs.to_array()
             }
-            TaskConfig::Dribbling(p) => {
+            (TaskConfig::Dribbling(p), None) => {
                 let t = Dribbling::reset(p, rng);
                 let obs = t.world.perceive(Models::of(c, &p.soccer), rng);
                 self.state = TaskState::Dribbling(t);
                 obs.to_array()
             }
-            TaskConfig::MountainCar3d(p) => {
+            (TaskConfig::MountainCar3d(p), _) => {
                 let t = MountainCar::reset(p);
                 self.state = TaskState::MountainCar(t);
                 t.obs()
@@ -368,6 +434,12 @@ impl Plant {
         if self.acc.steps != 0 || self.output.done {
             return Err(StartError::Running);
         }
+        if let Some(n) = &c.nao3d {
+            let t = Kicking3d::at(pose, p, &c.field, n);
+            self.output.obs = t.world.perceived().to_array();
+            self.state = TaskState::Kicking3d(t);
+            return Ok(&self.output);
+        }
         let t = Kicking::at(pose, p, &c.field);
         self.output.obs = t
             .world
@@ -386,10 +458,38 @@ impl Plant {
             ball: w.ball.pos,
             ball_velocity: w.ball.vel,
             target: w.target,
+            body: None,
+        };
+        let soccer3d = |w: &World3d| {
+            let b = &w.body;
+            let v = b.gait.velocity();
+            WorldView::Soccer {
+                robot: b.gait.pose(),
+                robot_velocity: [v[0], v[1], v[2].to_degrees()],
+                command: w.command,
+                ball: b.ball_xy(),
+                ball_velocity: b.ball_velocity_xy(),
+                target: w.target,
+                body: Some(BodyView {
+                    ball_z: b.ball.pos.z,
+                    feet: [
+                        b.gait.foot(gait::Side::Left),
+                        b.gait.foot(gait::Side::Right),
+                    ],
+                    com: b.gait.com(),
+                    head: b.head,
+                    estimate: b.model.pos,
+                    seen: b.model.seen,
+                    ball_age: b.model.age,
+                    steps: b.gait.steps(),
+                }),
+            }
         };
         match &self.state {
             TaskState::Kicking(t) => soccer(&t.world),
             TaskState::Dribbling(t) => soccer(&t.world),
+            TaskState::Kicking3d(t) => soccer3d(&t.world),
+            TaskState::Dribbling3d(t) => soccer3d(&t.world),
             TaskState::MountainCar(t) => WorldView::MountainCar {
                 position: t.pos,
                 velocity: t.vel,
@@ -417,10 +517,16 @@ impl Plant {
         let s: Snapshot = SNAPSHOT.decode(bytes)?;
         s.config.validate()?;
         let matches = matches!(
-            (&s.state, &s.config.task),
-            (TaskState::Kicking(_), TaskConfig::Kicking(_))
-                | (TaskState::Dribbling(_), TaskConfig::Dribbling(_))
-                | (TaskState::MountainCar(_), TaskConfig::MountainCar3d(_))
+            (&s.state, &s.config.task, s.config.nao3d.is_some()),
+            (TaskState::Kicking(_), TaskConfig::Kicking(_), false)
+                | (TaskState::Dribbling(_), TaskConfig::Dribbling(_), false)
+                | (TaskState::Kicking3d(_), TaskConfig::Kicking(_), true)
+                | (TaskState::Dribbling3d(_), TaskConfig::Dribbling(_), true)
+                | (
+                    TaskState::MountainCar(_),
+                    TaskConfig::MountainCar3d(_),
+                    false
+                )
         );
         if !matches {
             return Err(SnapshotError::TaskMismatch);
@@ -445,7 +551,7 @@ impl Plant {
         match &mut self.state {
             TaskState::Kicking(t) => Some(&mut t.world),
             TaskState::Dribbling(t) => Some(&mut t.world),
-            TaskState::MountainCar(_) => None,
+            _ => None,
         }
     }
 }

@@ -66,6 +66,21 @@ pub mod vr {
     pub const MODEL: IntegerRef = IntegerRef(21);
     /// Output: the step was a period of the kicked ball's roll (nothing to learn).
     pub const ROLLING: BooleanRef = BooleanRef(6);
+    /// Output (`nao-3d`): the ball centre's height (mm).
+    pub const BALL_Z: RealRef = RealRef(100);
+    /// Outputs (`nao-3d`): the left and right soles' centres x, y, z (mm).
+    pub const FEET: [[RealRef; 3]; 2] = [
+        [RealRef(101), RealRef(102), RealRef(103)],
+        [RealRef(104), RealRef(105), RealRef(106)],
+    ];
+    /// Outputs (`nao-3d`): HeadYaw and HeadPitch (deg).
+    pub const HEAD: [RealRef; 2] = [RealRef(107), RealRef(108)];
+    /// Outputs (`nao-3d`): the robot's ball estimate x, y (mm), what it observes.
+    pub const ESTIMATE: [RealRef; 2] = [RealRef(109), RealRef(110)];
+    /// Output (`nao-3d`): seconds since the camera last saw the ball.
+    pub const BALL_AGE: RealRef = RealRef(111);
+    /// Output (`nao-3d`): the last camera frame saw the ball.
+    pub const BALL_SEEN: BooleanRef = BooleanRef(100);
 }
 use vr::*;
 
@@ -90,12 +105,28 @@ impl PlantModel {
         v.set_real(EPISODE_TIME, o.time);
         v.set_integer(EPISODE, self.plant.episode().min(i32::MAX as u64) as i32);
         match self.plant.world() {
-            WorldView::Soccer { robot, ball, .. } => {
+            WorldView::Soccer {
+                robot, ball, body, ..
+            } => {
                 v.set_real(ROBOT[0], robot.translation.x);
                 v.set_real(ROBOT[1], robot.translation.y);
                 v.set_real(ROBOT[2], robot.rotation.angle().to_degrees());
                 v.set_real(BALL[0], ball.x);
                 v.set_real(BALL[1], ball.y);
+                if let Some(b) = body {
+                    v.set_real(BALL_Z, b.ball_z);
+                    for (refs, foot) in FEET.iter().zip(b.feet) {
+                        for (h, x) in refs.iter().zip(foot.translation.vector.iter()) {
+                            v.set_real(*h, *x);
+                        }
+                    }
+                    v.set_real(HEAD[0], b.head.yaw);
+                    v.set_real(HEAD[1], b.head.pitch);
+                    v.set_real(ESTIMATE[0], b.estimate.x);
+                    v.set_real(ESTIMATE[1], b.estimate.y);
+                    v.set_real(BALL_AGE, b.ball_age);
+                    v.set_boolean(BALL_SEEN, b.seen);
+                }
             }
             WorldView::MountainCar { position, .. } => {
                 v.set_real(ROBOT[0], position[0]);
@@ -121,8 +152,9 @@ impl Model for PlantModel {
         ModelInfo::naodrl(
             "NaoPlant",
             "{0f7d4b2e-6a35-4e8c-b1d9-3c58e2a7f604}",
-            "2D kinematic NAO walk and ball: inwalk-kicking, ball-dribbling, and \
-                          the 3D mountain car",
+            "NAO walk and ball: inwalk-kicking and ball-dribbling on the 2D kinematic \
+                          models or on nao-3d (a 3D-LIPM walk, rapier3d ball physics, a head \
+                          camera), and the 3D mountain car",
         )
     }
 

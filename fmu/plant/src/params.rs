@@ -234,6 +234,73 @@ fn table() -> Table<PlantConfig> {
         Row::real_output("robot_theta", ROBOT[2], "deg", "robot heading"),
         Row::real_output("ball_x", BALL[0], "mm", "ball x in the field frame"),
         Row::real_output("ball_y", BALL[1], "mm", "ball y in the field frame"),
+        Row::real_output(
+            "ball_z",
+            BALL_Z,
+            "mm",
+            "nao-3d: ball centre height (0 on the 2D models)",
+        ),
+        Row::real_output(
+            "left_foot_x",
+            FEET[0][0],
+            "mm",
+            "nao-3d: left sole centre x",
+        ),
+        Row::real_output(
+            "left_foot_y",
+            FEET[0][1],
+            "mm",
+            "nao-3d: left sole centre y",
+        ),
+        Row::real_output("left_foot_z", FEET[0][2], "mm", "nao-3d: left sole height"),
+        Row::real_output(
+            "right_foot_x",
+            FEET[1][0],
+            "mm",
+            "nao-3d: right sole centre x",
+        ),
+        Row::real_output(
+            "right_foot_y",
+            FEET[1][1],
+            "mm",
+            "nao-3d: right sole centre y",
+        ),
+        Row::real_output(
+            "right_foot_z",
+            FEET[1][2],
+            "mm",
+            "nao-3d: right sole height",
+        ),
+        Row::real_output("head_yaw", HEAD[0], "deg", "nao-3d: HeadYaw"),
+        Row::real_output(
+            "head_pitch",
+            HEAD[1],
+            "deg",
+            "nao-3d: HeadPitch (positive down)",
+        ),
+        Row::real_output(
+            "ball_estimate_x",
+            ESTIMATE[0],
+            "mm",
+            "nao-3d: the robot's ball estimate x, from its camera (what it observes)",
+        ),
+        Row::real_output(
+            "ball_estimate_y",
+            ESTIMATE[1],
+            "mm",
+            "nao-3d: the ball estimate y",
+        ),
+        Row::real_output(
+            "ball_age",
+            BALL_AGE,
+            "s",
+            "nao-3d: seconds since the camera last saw the ball",
+        ),
+        plain(
+            Variable::boolean("ball_seen", BALL_SEEN.0)
+                .output()
+                .description("nao-3d: the last camera frame saw the ball"),
+        ),
         plain(
             Variable::boolean("done", DONE.0)
                 .output()

@@ -58,7 +58,7 @@ fn preset(v: &Values) -> Result<PlantConfig, String> {
                 Some(m) => parse(&DribblingModel::ALL, "model", m).map_err(unknown)?,
                 None => DribblingModel::default(),
             };
-            PlantConfig::with_task(TaskConfig::Dribbling(m.params()))
+            PlantConfig::dribbling(m)
         }
         Task::MountainCar3d if model.is_some() => {
             return Err(format!(

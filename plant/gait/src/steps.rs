@@ -40,7 +40,7 @@ impl Side {
     }
 
     /// The index of this foot in `[left, right]` arrays.
-    pub(crate) fn index(self) -> usize {
+    pub fn index(self) -> usize {
         match self {
             Side::Left => 0,
             Side::Right => 1,

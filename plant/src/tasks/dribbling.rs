@@ -44,17 +44,26 @@ pub enum DribblingModel {
     /// clip of [1.5, 0.5, 0.3] %, every end bootstrapping.
     #[serde(rename = "authors-2d")]
     Authors2d,
+    /// The paper's Eq. 6 and start arc (section 4.2.2) on `nao-3d`: a NAO with a walking
+    /// engine, the ball on a rigid-body engine and a head camera.
+    #[serde(rename = "nao-3d")]
+    Nao3d,
 }
 
 impl DribblingModel {
     /// Every value, in the order of the FMU's Enumeration (named by serde).
-    pub const ALL: [Self; 2] = [Self::Eq6, Self::Authors2d];
+    pub const ALL: [Self; 3] = [Self::Eq6, Self::Authors2d, Self::Nao3d];
+
+    /// Whether the model runs on `nao-3d`'s body.
+    pub fn is_3d(self) -> bool {
+        self == Self::Nao3d
+    }
 
     /// Its dribbling parameters.
     pub fn params(self) -> DribblingParams {
         let d = DribblingParams::default();
         match self {
-            Self::Eq6 => d,
+            Self::Eq6 | Self::Nao3d => d,
             Self::Authors2d => DribblingParams {
                 soccer: SoccerParams {
                     push_reference: PushReference::BallDirection,
@@ -179,6 +188,14 @@ impl DribblingParams {
         w
     }
 
+    /// Whether an episode that ended by `end` bootstraps (the plant's `truncated`).
+    pub fn truncates(&self, end: EndCause) -> bool {
+        match self.end_signal {
+            EndSignal::Semantic => end == EndCause::Timeout,
+            EndSignal::Bootstrap => true,
+        }
+    }
+
     /// The fault state of the paper: rho > rho_th or |gamma| > gamma_th or |phi| > phi_th.
     pub fn fault(&self, o: &Observation) -> bool {
         o.rho > self.rho_th || o.gamma.abs() > self.gamma_th || o.phi.abs() > self.phi_th
@@ -222,15 +239,17 @@ impl Dribbling {
     /// A fresh episode: the robot on the arc of radius start_rho behind the ball, facing it.
     pub fn reset<R: Rng>(p: &DribblingParams, rng: &mut R) -> Self {
         let (ball, target) = (Point2::from(p.ball_start), Point2::from(p.target));
+        Self {
+            world: SoccerWorld::new(Self::start_pose(p, rng), ball, target),
+        }
+    }
+
+    /// The robot's start pose: on the arc of radius start_rho behind the ball, facing it.
+    pub fn start_pose<R: Rng>(p: &DribblingParams, rng: &mut R) -> nalgebra::Isometry2<f64> {
+        let (ball, target) = (Point2::from(p.ball_start), Point2::from(p.target));
         let phi = uniform(rng, -p.start_phi, p.start_phi);
         let gamma = uniform(rng, -p.start_gamma, p.start_gamma);
-        Self {
-            world: SoccerWorld::new(
-                pose_for(&ball, &target, p.start_rho, gamma, phi),
-                ball,
-                target,
-            ),
-        }
+        pose_for(&ball, &target, p.start_rho, gamma, phi)
     }
 
     pub fn step<R: Rng>(
@@ -262,10 +281,7 @@ impl Dribbling {
             None
         };
         if let Some(end) = s.end {
-            s.truncated = match p.end_signal {
-                EndSignal::Semantic => end == EndCause::Timeout,
-                EndSignal::Bootstrap => true,
-            };
+            s.truncated = p.truncates(end);
             if !s.truncated && matches!(end, EndCause::BallOut | EndCause::RobotOut) {
                 s.rewards = s.rewards.map(|r| r - p.failure_penalty);
             }

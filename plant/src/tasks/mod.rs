@@ -3,6 +3,7 @@
 mod dribbling;
 mod kicking;
 mod mountain_car;
+mod soccer3d;
 
 pub use dribbling::{DribbleReward, DribblingModel, DribblingParams};
 pub use kicking::{
@@ -14,6 +15,7 @@ pub use mountain_car::MountainCarParams;
 pub(crate) use dribbling::Dribbling;
 pub(crate) use kicking::Kicking;
 pub(crate) use mountain_car::MountainCar;
+pub(crate) use soccer3d::{Dribbling3d, Kicking3d, World3d};
 
 use crate::metrics::EndCause;
 

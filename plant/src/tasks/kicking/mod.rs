@@ -332,6 +332,15 @@ impl Kicking {
     /// with either sign, gamma uniform in +-start_gamma (equivalent to the authors' drawing
     /// until the bounds hold).
     pub fn reset<R: Rng>(p: &KickingParams, field: &FieldParams, rng: &mut R) -> Self {
+        Self::at(Self::start_pose(p, field, rng), p, field)
+    }
+
+    /// The robot's start pose of a fresh episode (see [`Self::reset`]).
+    pub fn start_pose<R: Rng>(
+        p: &KickingParams,
+        field: &FieldParams,
+        rng: &mut R,
+    ) -> nalgebra::Isometry2<f64> {
         let target = field.opponent_goal();
         let ball = Point2::new(target.x - p.ball_to_goal, 0.0);
         let [r0, r1] = p.start_rho;
@@ -342,7 +351,7 @@ impl Kicking {
             phi = phi.signum() * (lo + phi.abs() / p.start_phi * (p.start_phi - lo));
         }
         let gamma = uniform(rng, -p.start_gamma, p.start_gamma);
-        Self::at(pose_for(&ball, &target, rho, gamma, phi), p, field)
+        pose_for(&ball, &target, rho, gamma, phi)
     }
 
     /// An episode with the robot at `pose` (field frame) and the ball at its start.

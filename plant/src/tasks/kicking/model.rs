@@ -136,11 +136,22 @@ pub enum KickModel {
     /// measured on. Nothing in it is tuned to a number of the paper's text.
     #[serde(rename = "authors-2d")]
     Authors2d,
+    /// The paper's 3D setting (section 4.1.2) on a NAO with a walking engine, the ball on a
+    /// rigid-body engine and a head camera ([`crate::Nao3dParams`]): Eq. 2, and the ends of
+    /// the 3D experiments (200 s, the robot or the ball leaving the field, the pushed ball's
+    /// roll ending in a goal or at rest; no angle limits).
+    #[serde(rename = "nao-3d")]
+    Nao3d,
 }
 
 impl KickModel {
     /// Every value, in the order of the FMU's Enumeration (named by serde).
-    pub const ALL: [Self; 2] = [Self::Eq2, Self::Authors2d];
+    pub const ALL: [Self; 3] = [Self::Eq2, Self::Authors2d, Self::Nao3d];
+
+    /// Whether the model runs on `nao-3d`'s body.
+    pub fn is_3d(self) -> bool {
+        self == Self::Nao3d
+    }
 
     /// Its kicking parameters.
     pub fn params(self) -> KickingParams {
@@ -164,6 +175,11 @@ impl KickModel {
                 failure_penalty: 0.0,
                 ..KickingParams::default()
             },
+            Self::Nao3d => KickingParams {
+                end_gamma: 180.0,
+                end_phi: 180.0,
+                ..KickingParams::default()
+            },
         }
     }
 
@@ -172,7 +188,7 @@ impl KickModel {
     /// (reference data: every robot path to 1e-6 mm); `eq2` keeps the walk's 4.
     pub fn substeps(self) -> u32 {
         match self {
-            Self::Eq2 => crate::WalkParams::default().substeps,
+            Self::Eq2 | Self::Nao3d => crate::WalkParams::default().substeps,
             Self::Authors2d => 1,
         }
     }
@@ -181,7 +197,7 @@ impl KickModel {
     /// |y| < 1500, the goal's width used as a half-width (notes, "Goal").
     pub fn goal_half_width(self) -> f64 {
         match self {
-            Self::Eq2 => 750.0,
+            Self::Eq2 | Self::Nao3d => 750.0,
             Self::Authors2d => 1500.0,
         }
     }
