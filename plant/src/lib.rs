@@ -1,7 +1,8 @@
-//! The plant of naodrl: a 2D kinematic model of a NAO walking and a ball, after the authors'
-//! own 2D simulator (Leottau et al.), with the tasks the controller learns against. Pure: no
-//! FMI, no network; the `NaoPlant` FMU (`fmu/plant`, crate `plant_fmu`) and the robot emulator
-//! are built over it.
+//! The plant of naodrl: models of a NAO walking and a ball, with the tasks the controller
+//! learns against: two 2D kinematic readings after the authors' own 2D simulator (Leottau et
+//! al.), and `nao-3d` ([`nao3d`]), a 3D-LIPM walking engine with the ball on rapier3d and a
+//! head camera. Pure: no FMI, no network; the `NaoPlant` FMU (`fmu/plant`, crate `plant_fmu`)
+//! and the robot emulator are built over it.
 //!
 //! The plant follows the authors' model where it is stated (`shared/research-notes.md`) and
 //! the paper's section 4 (Eq. 2, Eq. 6, Table 2): a walk command clipped to the task's limits
