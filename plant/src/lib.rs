@@ -3,13 +3,13 @@
 //! FMI, no network; the `NaoPlant` FMU (`fmu/plant`, crate `plant_fmu`) and the robot emulator
 //! are built over it.
 //!
-//! The plant follows the authors' model where it is stated (`shared/research-notes.md`) and
+//! The plant follows the authors' model where it is stated (`docs/notes.md`, with its sources) and
 //! the paper's section 4 (Eq. 2, Eq. 6, Table 2): a walk command clipped to the task's limits
 //! and rate limited per control period, a multiplicative speed noise, pose integration in
 //! substeps, a ball rolling at constant deceleration, a point-contact push whose ball speed
 //! grows with the square of the robot speed, and the observations rho, gamma, phi, psi with
 //! perception noise. Every constant is a named parameter whose doc gives its unit and source.
-//! Units follow contract.md: mm, deg, mm/s, deg/s, s.
+//! Units (`docs/notes.md`): mm, deg, mm/s, deg/s, s.
 //!
 //! # Brief overview
 //!

@@ -1,7 +1,7 @@
 //! Parameters shared by the soccer tasks: the walk, the realism switches and the ball/push model.
 //!
 //! Every constant is a named field; its doc gives the unit, the typical value and its source
-//! ("notes" is `shared/research-notes.md`, the authors' 2D simulator and the NAO facts).
+//! ("notes" is the repository's `docs/notes.md`: the authors' 2D simulator and the NAO facts, with their sources).
 
 use serde::{Deserialize, Serialize};
 

@@ -12,7 +12,7 @@ use crate::metrics::{Accumulator, EndCause, EpisodeMetrics, EpisodeOutcome};
 use crate::soccer::{Models, SoccerWorld};
 use crate::tasks::{Dribbling, Kicking, MountainCar, MountainCarParams, TaskStep};
 
-/// What the plant outputs after a step (contract.md: obs_k, rewards_k, done_k).
+/// What the plant outputs after a step (`docs/notes.md`: obs_k, rewards_k, done_k).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepOutput {
     /// Soccer: `[rho mm, gamma deg, phi deg, psi mm]` as perceived; mountain car
@@ -199,7 +199,7 @@ impl Plant {
         &self.config
     }
 
-    /// The current output (obs, rewards, done) per contract.md.
+    /// The current output (obs, rewards, done) (`docs/notes.md`).
     pub fn output(&self) -> &StepOutput {
         &self.output
     }

@@ -1,4 +1,4 @@
-//! The authors' sources of knowledge (drl's presets of the research-notes formulas),
+//! The authors' sources of knowledge (drl's presets of the formulas of `docs/notes.md`),
 //! measured on the plant over 1000 episodes each: the plant checked against the paper's
 //! figures, and drl's sources checked against the plant.
 

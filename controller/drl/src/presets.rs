@@ -1,4 +1,4 @@
-//! Presets encoding the paper's task models (Tables 1 and 2) and the research notes.
+//! Presets encoding the paper's task models (Tables 1 and 2) and the notes (`docs/notes.md`).
 //!
 //! - Kicking: three agents (vx, vy, vtheta), each seeing `[rho, gamma, phi]` through the
 //!   same RBF grid (rho 0..800 mm x 15, gamma -70..70 deg x 11, phi -90..90 deg x 13 =

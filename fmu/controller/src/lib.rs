@@ -13,7 +13,8 @@
 //! - [`ControllerModel`]: the [`fmi2::Model`].
 //! - `params.rs`: the table, one row per variable with the [`Settings`] field it sets
 //!   (the drl configuration and the instance's own); `README.md` beside this crate renders
-//!   it (`cargo run -p naodrl-controller-fmu --example readme` regenerates the table).
+//!   it (`cargo test --release -p naodrl-controller-fmu -- --ignored regenerate_readme_table`
+//!   regenerates the table).
 //! - [`vr`]: the handles of what the model reads and writes itself.
 //!
 //! # Example
