@@ -2,6 +2,8 @@
 //!
 //! - `authors_learner`: the learner's updates and Q equal the authors' code on their data.
 //! - `authors_plant`: the `authors-2d` plant reproduces every row of the authors' simulator.
+//! - `cli_numbers`: numeric options take negative values and reach the commands' own checks;
+//!   messages quote numbers in their shortest form.
 //! - `import`: our importer loads both packed FMUs and steps them like the native models.
 //! - `states`: FMU states (get/set, serialize/deserialize) reproduce outputs bit for bit, and a
 //!   restore keeps the instance's one telemetry session.
@@ -16,6 +18,7 @@
 
 mod authors_learner;
 mod authors_plant;
+mod cli_numbers;
 mod import;
 mod reference;
 mod reference_data;

@@ -11,6 +11,7 @@ use std::path::Path;
 use anyhow::{bail, Context};
 use fmi2::{Model, VarType, Variable};
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 use toml::Spanned;
 
 use crate::report::{MetricSpec, PaperFigures};
@@ -158,7 +159,10 @@ fn check_param(vars: &[Variable], model: &str, name: &str, value: &Value) -> Res
         let (lo, hi) = (var.min.unwrap_or(f64::MIN), var.max.unwrap_or(f64::MAX));
         if !(lo..=hi).contains(&x) {
             return Err(format!(
-                "{model} parameter \"{name}\" = {x} is outside [{lo}, {hi}]"
+                "{model} parameter \"{name}\" = {} is outside [{}, {}]",
+                Shortest(x),
+                Shortest(lo),
+                Shortest(hi)
             ));
         }
     }

@@ -1,6 +1,7 @@
 //! The plant configuration ([`PlantConfig`], [`TaskConfig`]) and its validation.
 
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 
 use crate::field::FieldParams;
 use crate::params::{RealismParams, WalkParams};
@@ -11,7 +12,7 @@ use crate::tasks::{DribblingParams, KickModel, KickingParams, MountainCarParams}
 #[non_exhaustive]
 pub enum ConfigError {
     /// A parameter is NaN or infinite.
-    #[error("parameter {field} is not finite ({value})")]
+    #[error("parameter {field} is not finite ({})", Shortest(*.value))]
     NonFinite {
         /// Dotted parameter name.
         field: &'static str,
@@ -19,7 +20,10 @@ pub enum ConfigError {
         value: f64,
     },
     /// A parameter lies outside its admissible range.
-    #[error("parameter {field} = {value} is outside [{min}, {max}]")]
+    #[error(
+        "parameter {field} = {} is outside [{}, {}]",
+        Shortest(*.value), Shortest(*.min), Shortest(*.max)
+    )]
     OutOfRange {
         /// Dotted parameter name.
         field: &'static str,
@@ -207,6 +211,21 @@ mod tests {
         }
         assert!(toml::from_str::<PlantConfig>("[task.kicking]\nkk = 1.0\n").is_err());
         assert!(toml::from_str::<PlantConfig>("[walk]\nperiodd = 1.0\n").is_err());
+    }
+
+    /// The message quotes the value and the bounds in their shortest form.
+    #[test]
+    fn a_range_error_prints_short_numbers() {
+        let e = check_range("walk.period", 1e300, 5e-324, 1.0).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "parameter walk.period = 1e300 is outside [5e-324, 1]"
+        );
+        let e = check_range("walk.period", 0.0, 5e-324, f64::MAX).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "parameter walk.period = 0 is outside [5e-324, 1.7976931348623157e308]"
+        );
     }
 
     #[test]

@@ -200,6 +200,26 @@ def test_the_observation_is_the_plants_and_the_ball_ray_inverts(plant_fmu):
         speeds.max_speeds({"MaxStepX": float("nan")})
 
 
+def test_negative_values_reach_the_options_own_checks():
+    """`--start-pose -1500,0,0` is a value, not an unknown flag: argparse alone takes only a
+    lone number such as -1 for one. A wrong negative value gets the option's own message."""
+    from naodrl_naoqi import agent, standin
+    a = agent.parser().parse_args(["--robot", "x", "--start-pose", "-1500,200,-30",
+                                   "--target", "-4500,0", "--max-speed", "-1,2,3"])
+    assert a.start_pose == (-1500.0, 200.0, -30.0) and a.target == (-4500.0, 0.0)
+    assert a.max_speed == (-1.0, 2.0, 3.0)
+    s = standin.parser().parse_args(["--fmu", "p.fmu", "--odom-start", "-0.3,-0.2,-.4",
+                                     "--seed", "-3"])
+    assert s.odom_start == (-0.3, -0.2, -0.4) and s.seed == -3
+    for bad, word in ((["--start-pose", "-1500,0"], "three numbers"),
+                      (["--target", "-4500"], "two numbers"),
+                      (["--period", "-0.2"], "positive")):
+        r = subprocess.run([sys.executable, "-m", "naodrl_naoqi.agent", "--robot", "x"] + bad,
+                           capture_output=True, text=True, env=py_env(), timeout=30)
+        assert r.returncode == 2 and word in r.stderr, (bad, r.stderr)
+        assert "expected one argument" not in r.stderr
+
+
 def test_bad_arguments_are_refused_and_an_absent_naoqi_is_retried(tmp_path):
     """Bad CLI values: exit 2 with the value named. No NAOqi at the URL: the agent says so,
     backs off, keeps running, and leaves cleanly at SIGTERM."""

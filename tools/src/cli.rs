@@ -16,6 +16,64 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// [`Cli`]'s parser, in which every option that takes a number (or a `K/N`) also takes a value
+/// that starts with `-`, so that a wrong number gets the command's own message:
+/// `--step-size -0.1` says "need a positive step size", where clap alone reads `-0` as an
+/// unknown flag. Options that take free text (paths, names) keep clap's reading, so that
+/// `--out --runs 3` still says that `--out` lacks its value.
+pub fn command() -> clap::Command {
+    numbers_take_hyphens(<Cli as clap::CommandFactory>::command())
+}
+
+/// Parses the process's arguments with [`command`]; exits with clap's message on an error.
+pub fn parse() -> Cli {
+    try_parse_from(std::env::args_os()).unwrap_or_else(|e| e.exit())
+}
+
+/// Parses `args` (the program name first) with [`command`].
+pub fn try_parse_from<I, T>(args: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let matches = command().try_get_matches_from(args)?;
+    <Cli as clap::FromArgMatches>::from_arg_matches(&matches)
+}
+
+fn numbers_take_hyphens(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|arg| {
+        if !arg.is_positional() && takes_number(&arg) {
+            arg.allow_hyphen_values(true)
+        } else {
+            arg
+        }
+    })
+    .mut_subcommands(numbers_take_hyphens)
+}
+
+/// Whether an argument's values are numbers (or shards, `K/N`).
+pub fn takes_number(arg: &clap::Arg) -> bool {
+    use std::any::TypeId;
+    let ty = arg.get_value_parser().type_id();
+    [
+        TypeId::of::<f64>(),
+        TypeId::of::<f32>(),
+        TypeId::of::<u8>(),
+        TypeId::of::<u16>(),
+        TypeId::of::<u32>(),
+        TypeId::of::<u64>(),
+        TypeId::of::<usize>(),
+        TypeId::of::<i8>(),
+        TypeId::of::<i16>(),
+        TypeId::of::<i32>(),
+        TypeId::of::<i64>(),
+        TypeId::of::<isize>(),
+        TypeId::of::<experiment::sweep::Shard>(),
+    ]
+    .iter()
+    .any(|number| ty == *number)
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -179,7 +237,7 @@ pub struct RobotArgs {
     /// While the robot does not see the ball: turn in place at this rate to search (deg/s,
     /// clamped into the walk's limits) instead of standing still. Those steps are never
     /// learned from.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long)]
     pub search_turn: Option<f64>,
     /// Stop after this many seconds (default: until interrupted).
     #[arg(long)]
@@ -245,7 +303,7 @@ pub struct RobotSimArgs {
     pub reorder: f64,
     /// Injected clock skew: added to the wall-clock label (utime) of every state, s (e.g. 10
     /// or -10). Nothing on either side compares it with another clock.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0)]
     pub clock_skew: f64,
     /// Zenoh JSON5 config (default: peer on loopback).
     #[arg(long)]

@@ -1,10 +1,9 @@
 //! The `naodrl` command: parses flags and hands each subcommand to the library.
 
-use clap::Parser;
-use naodrl::cli::{Cli, Command};
+use naodrl::cli::Command;
 
 fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    let cli = naodrl::cli::parse();
     match cli.command {
         Command::Pack { out } => {
             for path in experiment::pack::pack(&out)? {

@@ -16,6 +16,7 @@ use drl::source::LinearSource;
 use drl::{Controller, EpisodeEnd, FirstAction, Scheme};
 use nalgebra::{Isometry2, Vector2};
 use nao_plant::{wrap_deg, EndCause, KickModel, Plant, PlantConfig, TaskConfig, WorldView};
+use shortest::Shortest;
 
 /// The frame of the start poses and of the rows written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -356,7 +357,10 @@ pub fn rollout(args: &RolloutArgs) -> anyhow::Result<()> {
     let model =
         fmi2::items::parse(&KickModel::ALL, "--model", &args.model).map_err(anyhow::Error::msg)?;
     if let Some(n) = args.noise.filter(|n| !(n.is_finite() && *n >= 0.0)) {
-        bail!("--noise {n}: a NOISE level is finite and not negative");
+        bail!(
+            "--noise {}: a NOISE level is finite and not negative",
+            Shortest(n)
+        );
     }
     let actor = match (&args.source, &args.policy) {
         (Some(source), None) => Actor::Source {

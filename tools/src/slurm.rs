@@ -188,13 +188,12 @@ fn make_executable(path: &Path) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser as _;
 
     fn args(extra: &[&str]) -> SlurmArgs {
         let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/kicking-2d.toml");
         let mut argv = vec!["naodrl", "slurm", scenario, "--runs", "2"];
         argv.extend_from_slice(extra);
-        match crate::cli::Cli::try_parse_from(argv).unwrap().command {
+        match crate::cli::try_parse_from(argv).unwrap().command {
             crate::cli::Command::Slurm(a) => a,
             other => panic!("{other:?}"),
         }

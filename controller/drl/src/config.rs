@@ -4,6 +4,7 @@
 //! a typo is an error rather than a silently ignored key.
 
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 use thiserror::Error;
 
 use crate::actions::{ActionSet, JointActions};
@@ -372,7 +373,7 @@ impl ControllerConfig {
             if !(a.rho.is_finite() && rho_ok) {
                 return Err(fail(format!(
                     "rho must be > 0 (>= 0 with neash_spread = rho), got {}",
-                    a.rho
+                    Shortest(a.rho)
                 )));
             }
             if self.scheme != Scheme::Crl {
@@ -390,7 +391,8 @@ impl ControllerConfig {
         for (name, v) in [("epsilon0", e.epsilon0), ("beta0", e.beta0)] {
             if !(0.0..=1.0).contains(&v) {
                 return Err(ConfigError::Exploration(format!(
-                    "{name} = {v} not in [0, 1]"
+                    "{name} = {} not in [0, 1]",
+                    Shortest(v)
                 )));
             }
         }
@@ -403,7 +405,7 @@ impl ControllerConfig {
         if e.rule == ExplorationRule::Softmax && !(e.tau0.is_finite() && e.tau0 > 0.0) {
             return Err(ConfigError::Exploration(format!(
                 "softmax needs tau0 > 0, got {}",
-                e.tau0
+                Shortest(e.tau0)
             )));
         }
         if self.scheme.needs_source() {

@@ -38,6 +38,7 @@ use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use shortest::Shortest;
 use thiserror::Error;
 
 use crate::config::{ConfigError, ControllerConfig, FirstAction, Scheme};
@@ -93,7 +94,7 @@ pub enum StepError {
         found: usize,
     },
     /// An observation component is NaN or infinite.
-    #[error("observation {index} is not finite: {value}")]
+    #[error("observation {index} is not finite: {}", Shortest(*.value))]
     NonFiniteObs {
         /// Component index.
         index: usize,
@@ -101,7 +102,7 @@ pub enum StepError {
         value: f64,
     },
     /// A reward is NaN or infinite.
-    #[error("reward {index} is not finite: {value}")]
+    #[error("reward {index} is not finite: {}", Shortest(*.value))]
     NonFiniteReward {
         /// Agent index.
         index: usize,

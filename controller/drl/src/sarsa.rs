@@ -29,6 +29,7 @@
 //! untouched (the controller rejects non-finite inputs before they get here).
 
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 
 use crate::features::ActiveSet;
 use crate::trace::{Marks, TraceKind, Traces, Visit};
@@ -89,7 +90,7 @@ impl SarsaParams {
             ("initial_q", self.initial_q, self.initial_q.is_finite()),
         ];
         match checks.iter().find(|c| !c.2) {
-            Some((name, v, _)) => Err(format!("{name} out of range: {v}")),
+            Some((name, v, _)) => Err(format!("{name} out of range: {}", Shortest(*v))),
             None => Ok(()),
         }
     }

@@ -5,6 +5,7 @@
 //! SARSA(lambda) update of the pending pair with `Q(s', a')` of that selection.
 
 use rand_chacha::ChaCha8Rng;
+use shortest::Shortest;
 
 use crate::actions::{ActionSet, JointActions};
 use crate::config::{
@@ -311,7 +312,10 @@ impl Unit {
         }
         let t = Traces::from_triples(nf, na, &s.traces).ok_or("traces do not fit the learner")?;
         if !self.learner.set_step_factor(s.step_factor) {
-            return Err(format!("step factor {} is not in (0, 1]", s.step_factor));
+            return Err(format!(
+                "step factor {} is not in (0, 1]",
+                Shortest(s.step_factor)
+            ));
         }
         self.learner.set_traces(t);
         self.prev_action = s.prev_action as usize;

@@ -15,7 +15,7 @@
 //! payload (and can hand an older file to a legacy reader). Decoding never panics: a short,
 //! corrupt, foreign or newer input gives a [`FrameError`] that names the format.
 //!
-//! `drl` imports nothing of ours but this crate: it is a generic utility with no naodrl types,
+//! `drl` imports nothing of ours but this crate and `shortest`: it is a generic utility with no naodrl types,
 //! depending only on serde, postcard, crc32fast and thiserror.
 
 use serde::de::DeserializeOwned;

@@ -22,6 +22,7 @@ use anyhow::{bail, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 
 use super::records::EpisodeRecord;
 
@@ -208,7 +209,7 @@ pub fn scheme_stats(
                 r.scheme,
                 r.run,
                 r.episode,
-                r.metric
+                Shortest(r.metric)
             );
         }
         grouped

@@ -6,6 +6,8 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
+use shortest::Shortest;
+
 use crate::ffi::Status;
 use crate::log::Logger;
 use crate::model::{Environment, LogSink, Model, StepError};
@@ -159,7 +161,11 @@ impl<M: Model> Component<M> {
             return self.fail(
                 call,
                 Status::Error,
-                &format!("invalid start time {start} or stop time {stop:?}"),
+                &format!(
+                    "invalid start time {} or stop time {}",
+                    Shortest(start),
+                    stop.map_or("none".into(), |t| Shortest(t).to_string())
+                ),
             );
         }
         self.time = start;
@@ -245,8 +251,9 @@ impl<M: Model> Component<M> {
                 call,
                 Status::Error,
                 &format!(
-                    "currentCommunicationPoint {t} differs from the instance time {}",
-                    self.time
+                    "currentCommunicationPoint {} differs from the instance time {}",
+                    Shortest(t),
+                    Shortest(self.time)
                 ),
             );
         }
@@ -254,7 +261,7 @@ impl<M: Model> Component<M> {
             return self.fail(
                 call,
                 Status::Error,
-                &format!("communicationStepSize {h} must be positive"),
+                &format!("communicationStepSize {} must be positive", Shortest(h)),
             );
         }
         if !M::CAPABILITIES.variable_step_size {
@@ -264,9 +271,11 @@ impl<M: Model> Component<M> {
                         call,
                         Status::Error,
                         &format!(
-                            "communicationStepSize {h} differs from the first step {fixed}: \
+                            "communicationStepSize {} differs from the first step {}: \
                              this model needs a fixed step \
-                             (canHandleVariableCommunicationStepSize=false)"
+                             (canHandleVariableCommunicationStepSize=false)",
+                            Shortest(h),
+                            Shortest(fixed)
                         ),
                     )
                 }
@@ -279,7 +288,11 @@ impl<M: Model> Component<M> {
                 return self.fail(
                     call,
                     Status::Error,
-                    &format!("step to {} passes stopTime {stop}", t + h),
+                    &format!(
+                        "step to {} passes stopTime {}",
+                        Shortest(t + h),
+                        Shortest(stop)
+                    ),
                 );
             }
         }
@@ -324,7 +337,7 @@ impl<M: Model> Component<M> {
                     Status::Discard,
                     &format!(
                         "the model stopped at t = {} and asks to terminate: {why}",
-                        self.time
+                        Shortest(self.time)
                     ),
                 )
             }

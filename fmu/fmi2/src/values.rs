@@ -8,6 +8,7 @@ use std::ffi::{CStr, CString};
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 
 use crate::variable::{check_table, Start, VarType, Variable};
 
@@ -293,11 +294,12 @@ impl Values {
     fn check_range(v: &Variable, x: f64) -> Result<(), String> {
         if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
             return Err(format!(
-                "value {x} for variable \"{}\" (vr {}) is outside [{}, {}]",
+                "value {} for variable \"{}\" (vr {}) is outside [{}, {}]",
+                Shortest(x),
                 v.name,
                 v.vr,
-                v.min.unwrap_or(f64::NEG_INFINITY),
-                v.max.unwrap_or(f64::INFINITY)
+                Shortest(v.min.unwrap_or(f64::NEG_INFINITY)),
+                Shortest(v.max.unwrap_or(f64::INFINITY))
             ));
         }
         Ok(())
@@ -321,14 +323,16 @@ impl Values {
             } else if v.causality == crate::Causality::Input {
                 warning.get_or_insert_with(|| {
                     format!(
-                        "value {x} for input \"{}\" (vr {vr}) is not finite; the model is \
+                        "value {} for input \"{}\" (vr {vr}) is not finite; the model is \
                          stepped with it and handles it as a fault",
+                        Shortest(x),
                         v.name
                     )
                 });
             } else {
                 return Err(format!(
-                    "value {x} for variable \"{}\" (vr {vr}) is not finite",
+                    "value {} for variable \"{}\" (vr {vr}) is not finite",
+                    Shortest(x),
                     v.name
                 ));
             }

@@ -4,6 +4,7 @@ argparse error (exit 2, the value named) and never a traceback from inside the l
 import argparse
 import math
 import os
+import re
 import sys
 
 from . import speeds
@@ -40,12 +41,46 @@ def positive(text):
 DESCRIPTION = "The NAOqi agent: naodrl robot's other end on a real NAO (README: On a real NAO)."
 
 
+NEGATIVE = re.compile(r"-\.?\d")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, where an option of one value takes one that starts with a negative number
+    (`--start-pose -1500,0,0`), so that the value's own check judges it. argparse alone reads
+    `-1500,0,0` as an unknown flag (it takes only a lone number such as `-1` for a value)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.one_value = set()
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        if action.option_strings and action.nargs is None:
+            self.one_value.update(action.option_strings)
+        return action
+
+    def parse_known_args(self, args=None, namespace=None):
+        args = list(sys.argv[1:] if args is None else args)
+        joined, k = [], 0
+        while k < len(args):
+            word = args[k]
+            if word == "--":
+                joined += args[k:]
+                break
+            if word in self.one_value and k + 1 < len(args) and NEGATIVE.match(args[k + 1]):
+                joined.append(f"{word}={args[k + 1]}")
+                k += 2
+            else:
+                joined.append(word)
+                k += 1
+        return super().parse_known_args(joined, namespace)
+
+
 def module_parser(module, description):
     """The parser of `python -m naodrl_naoqi.<module>`, its description's lines kept as
     written (the agent's and the stand-in's are module docstrings)."""
-    return argparse.ArgumentParser(prog=f"python -m naodrl_naoqi.{module}",
-                                   description=description,
-                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    return Parser(prog=f"python -m naodrl_naoqi.{module}", description=description,
+                  formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
 def parser():

@@ -29,7 +29,7 @@ import time
 import qi
 
 from . import geometry, speeds
-from .cli import exit_without_finalising, module_parser
+from .cli import exit_without_finalising, module_parser, triple
 from .plant import Plant
 
 CAMERA_HEIGHT_M = 0.459  # NAO's top camera when standing in StandInit
@@ -310,8 +310,8 @@ def parser():
     a("--max-range", type=float, default=5.0, help="farthest ball the camera detects, m")
     a("--reset-delay", type=int, default=6,
       help="periods an ended episode stays as it ended before the next is placed")
-    a("--odom-start", type=lambda s: tuple(float(x) for x in s.split(",")),
-      default=(0.3, -0.2, 0.4), help="the odometry at boot, x m, y m, theta rad")
+    a("--odom-start", type=triple, default=(0.3, -0.2, 0.4), metavar="X,Y,TH",
+      help="the odometry at boot, x m, y m, theta rad")
     a("--stats", default=None, help="write the episodes and motion calls as JSON on exit")
     return p
 

@@ -24,6 +24,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use link::{LinkSession, SessionConfig};
+use shortest::Shortest;
 
 pub use self::bridge::bridge;
 pub use self::msg::msg;
@@ -39,7 +40,8 @@ fn open_session(endpoint: Option<&str>, config_file: Option<&Path>) -> anyhow::R
 fn positive_seconds(flag: &str, seconds: f64) -> anyhow::Result<()> {
     anyhow::ensure!(
         seconds.is_finite() && seconds > 0.0,
-        "{flag} must be a positive number of seconds, got {seconds}"
+        "{flag} must be a positive number of seconds, got {}",
+        Shortest(seconds)
     );
     Ok(())
 }

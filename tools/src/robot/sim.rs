@@ -241,12 +241,18 @@ fn impair_params(args: &RobotSimArgs, stream: u64) -> anyhow::Result<ImpairParam
         ("reorder", args.reorder),
     ] {
         if !(0.0..=1.0).contains(&p) {
-            anyhow::bail!("--{name} must be a probability in 0..=1, got {p}");
+            anyhow::bail!(
+                "--{name} must be a probability in 0..=1, got {}",
+                shortest::Shortest(p)
+            );
         }
     }
     for (name, s) in [("delay", args.delay), ("jitter", args.jitter)] {
         if !(s.is_finite() && s >= 0.0) {
-            anyhow::bail!("--{name} must be a non-negative number of seconds, got {s}");
+            anyhow::bail!(
+                "--{name} must be a non-negative number of seconds, got {}",
+                shortest::Shortest(s)
+            );
         }
     }
     Ok(ImpairParams {

@@ -6,6 +6,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+use shortest::Shortest;
+
 /// Set by the signal handler; one per process, as the handler is.
 static SIGNALLED: AtomicBool = AtomicBool::new(false);
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
@@ -45,7 +47,10 @@ impl Stopper {
                 Some(Instant::now() + Duration::from_secs_f64(d))
             }
             Some(d) => {
-                anyhow::bail!("--duration must be a non-negative number of seconds, got {d}")
+                anyhow::bail!(
+                    "--duration must be a non-negative number of seconds, got {}",
+                    Shortest(d)
+                )
             }
             None => None,
         };

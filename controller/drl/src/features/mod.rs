@@ -5,6 +5,7 @@
 //! ([`ActiveSet`]). Q for all actions is then `sum_j phi_j * row_j` over that list.
 
 use serde::{Deserialize, Serialize};
+use shortest::Shortest;
 
 mod rbf;
 
@@ -148,11 +149,11 @@ impl FeatureConfig {
         }
         if let FeatureConfig::Rbf(c) = self {
             if !(c.sigma.is_finite() && c.sigma > 0.0) {
-                return Err(format!("sigma must be > 0, got {}", c.sigma));
+                return Err(format!("sigma must be > 0, got {}", Shortest(c.sigma)));
             }
             if let Support::Sparse { radius } = c.support {
                 if !(radius.is_finite() && radius > 0.0) {
-                    return Err(format!("radius must be > 0, got {radius}"));
+                    return Err(format!("radius must be > 0, got {}", Shortest(radius)));
                 }
             }
         }
