@@ -240,6 +240,55 @@ mod tests {
         assert!(write_scripts(&args(&["--shards", "0", "--out", o])).is_err());
     }
 
+    /// Every plan flag, each set away from its default, reaches the shards' `naodrl run`:
+    /// the flags are read from `PlanArgs` itself, so a plan flag added there and not passed
+    /// on here fails this test.
+    #[test]
+    fn every_plan_flag_is_passed_on_to_the_shards() {
+        use clap::Args as _;
+        let plan = PlanArgs::augment_args(clap::Command::new("plan"));
+        let mut argv = vec!["naodrl".to_owned(), "slurm".to_owned(), "s.toml".to_owned()];
+        let mut longs = Vec::new();
+        for arg in plan.get_arguments() {
+            let long = arg.get_long().expect("plan flags are long options");
+            let default = arg.get_default_values().first().cloned();
+            let items: Vec<String> = arg
+                .get_possible_values()
+                .iter()
+                .map(|p| p.get_name().to_owned())
+                .collect();
+            let value = if !items.is_empty() {
+                let not_default = |v: &String| default.as_deref() != Some(v.as_ref());
+                items
+                    .into_iter()
+                    .find(not_default)
+                    .expect("an item besides the default")
+            } else if crate::cli::takes_number(arg) {
+                "7".to_owned()
+            } else {
+                "Ind,CRL".to_owned()
+            };
+            argv.extend([format!("--{long}"), value]);
+            longs.push(format!("--{long}"));
+        }
+        argv.extend(["--shards", "1", "--out", "o"].map(str::to_owned));
+        let given = match crate::cli::try_parse_from(&argv).unwrap().command {
+            crate::cli::Command::Slurm(a) => a.plan,
+            other => panic!("{other:?}"),
+        };
+        let flags = plan_flags(&given);
+        for long in &longs {
+            assert!(flags.contains(long), "{long} is not passed on: {flags:?}");
+        }
+        let mut run = vec!["naodrl", "run", "s.toml", "--out", "o"];
+        run.extend(flags.iter().map(String::as_str));
+        let passed = match crate::cli::try_parse_from(run).unwrap().command {
+            crate::cli::Command::Run(a) => a.plan,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(format!("{passed:?}"), format!("{given:?}"));
+    }
+
     #[test]
     fn quoting_keeps_plain_words_and_escapes_the_rest() {
         assert_eq!(
