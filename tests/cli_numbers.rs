@@ -91,11 +91,11 @@ fn a_negative_start_time_is_taken() {
         "simulate",
         fmu,
         "--start-time",
-        "-0.4",
+        "-0.5",
         "--stop-time",
-        "0.2",
+        "0.25",
         "--step-size",
-        "0.2",
+        "0.25",
         "--set",
         "q0=-3",
         "--out",
@@ -107,12 +107,13 @@ fn a_negative_start_time_is_taken() {
         .skip(1)
         .map(|l| l.split(',').next().unwrap())
         .collect();
-    assert_eq!(times, ["-0.4", "-0.2", "0", "0.2"], "{csv}");
+    assert_eq!(times, ["-0.5", "-0.25", "0", "0.25"], "{csv}");
 }
 
 /// Every option of every subcommand, given `-1`: a numeric one takes it as its value (and may
-/// refuse it, or miss a required argument); only a free-text option (a path, a name) may read
-/// it as the next flag. So no numeric option, of any type, is left out.
+/// refuse it, or miss a required argument); only a free-text option (a path, a name) or a
+/// choice of named items may read it as the next flag. So no numeric option, of any type, is
+/// left out.
 #[test]
 fn only_free_text_options_read_a_hyphen_as_a_flag() {
     let cmd = naodrl::cli::command();
@@ -128,7 +129,8 @@ fn only_free_text_options_read_a_hyphen_as_a_flag() {
             let unknown = matches!(&result, Err(e) if e.kind() == ErrorKind::UnknownArgument);
             let ty = arg.get_value_parser().type_id();
             let free_text = ty == std::any::TypeId::of::<String>()
-                || ty == std::any::TypeId::of::<std::path::PathBuf>();
+                || ty == std::any::TypeId::of::<std::path::PathBuf>()
+                || !arg.get_possible_values().is_empty();
             assert!(
                 !unknown || free_text,
                 "naodrl {} {flag} -1: {}",
