@@ -1,0 +1,74 @@
+"""The ball as the agent knows it, and the head that keeps it in view.
+
+A detection (`redBallDetected`, or a zenoh ball in the robot frame) is kept in the robot
+frame until the next state, whose odometry reading (one per control period) puts it in the
+field frame; a field-frame ball is stored as it is. With NAOqi's detection the head follows
+the ball: each detection turns HeadYaw and HeadPitch by the ball's angular offset, within
+the joints' limits (`head.py`), and the ray is projected through the camera's pose as
+ALMotion reports it from the joint sensors (`getPosition(camera, FRAME_ROBOT, True)`), not a
+fixed height and pitch. With no ball for `max_age` the head goes back to `head.HOME`.
+"""
+
+from . import geometry, head, naoqi
+
+
+class Eyes:
+    """The newest ball (field frame, mm) and the head's tracking."""
+
+    def __init__(self, radius_m, max_age_s):
+        self.radius = radius_m
+        self.max_age_us = int(max_age_s * 1e6)
+        self.pending = None  # ((x, y) mm in the robot frame, receipt us)
+        self.ball = None  # ((x, y) mm in the field frame, receipt us)
+        self.fresh = False
+        self.stamp = None
+        self.homed = False
+        self.head_moves = 0
+
+    def reset(self):
+        """A new episode: nothing seen yet."""
+        self.pending = None
+        self.ball = None
+        self.fresh = False
+
+    def see(self, p, frame, now):
+        """A ball at `p` (mm) in the "robot" or "field" frame, received at `now` us."""
+        if frame == "robot":
+            self.pending = (p, now)
+        else:
+            self.pending = None
+            self.ball = (p, now)
+        self.fresh = True
+
+    def on_detection(self, robot, value, now):
+        """A `redBallDetected` event: point the head at the ball, project it."""
+        b = naoqi.parse_ball(value)
+        if b is None or b[0] == self.stamp:
+            return
+        self.stamp = b[0]
+        camera = robot.camera_pose(b[3])
+        rel = geometry.ball_on_ground(b[1], b[2], camera, self.radius)
+        robot.set_head(*head.centre_on(robot.head_angles(), b[1]), head.SPEED_FRACTION)
+        self.head_moves += 1
+        self.homed = False
+        if rel is not None:
+            self.see((1000.0 * rel[0], 1000.0 * rel[1]), "robot", now)
+
+    def place(self, pose):
+        """The period's odometry: a robot-frame ball goes to the field frame."""
+        if self.pending is not None:
+            p, rx = self.pending
+            self.ball = (geometry.transform_point(pose, p), rx)
+            self.pending = None
+
+    def seen(self, now):
+        """(field position, age us) of a ball no older than max_age, or None."""
+        if self.ball is None or now - self.ball[1] > self.max_age_us:
+            return None
+        return self.ball[0], now - self.ball[1]
+
+    def home_if_lost(self, robot, now):
+        """No ball for max_age: the head back to where it looks for one (once)."""
+        if not self.homed and self.seen(now) is None:
+            robot.set_head(*head.HOME, head.SPEED_FRACTION)
+            self.homed = True
