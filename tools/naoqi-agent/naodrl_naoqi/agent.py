@@ -148,6 +148,7 @@ class Agent:
             r.subscribe(naoqi.BALL_EVENT, "ball_event")
             r.start_ball_detection(WHO)
             r.set_head(*head.HOME, head.SPEED_FRACTION)
+            self.eyes.use_camera(r, 0)
             self.eyes.homed = True
 
     def lost(self, e):

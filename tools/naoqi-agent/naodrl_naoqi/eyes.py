@@ -6,10 +6,16 @@ field frame; a field-frame ball is stored as it is. With NAOqi's detection the h
 the ball: each detection turns HeadYaw and HeadPitch by the ball's angular offset, within
 the joints' limits (`head.py`), and the ray is projected through the camera's pose as
 ALMotion reports it from the joint sensors (`getPosition(camera, FRAME_ROBOT, True)`), not a
-fixed height and pitch. With no ball for `max_age` the head goes back to `head.HOME`.
+fixed height and pitch. The top camera cannot look at the feet: a ball nearer than
+NEAR_M switches to the bottom camera, one farther than FAR_M back to the top one. With no
+ball for `max_age` the head goes back to `head.HOME`, the top camera active.
 """
 
+import math
+
 from . import geometry, head, naoqi
+
+NEAR_M, FAR_M = 0.45, 0.70
 
 
 class Eyes:
@@ -24,6 +30,7 @@ class Eyes:
         self.stamp = None
         self.homed = False
         self.head_moves = 0
+        self.camera = 0
 
     def reset(self):
         """A new episode: nothing seen yet."""
@@ -53,6 +60,13 @@ class Eyes:
         self.homed = False
         if rel is not None:
             self.see((1000.0 * rel[0], 1000.0 * rel[1]), "robot", now)
+            d = math.hypot(rel[0], rel[1])
+            if (self.camera == 0 and d < NEAR_M) or (self.camera == 1 and d > FAR_M):
+                self.use_camera(robot, 1 - self.camera)
+
+    def use_camera(self, robot, camera_id):
+        robot.set_camera(camera_id)
+        self.camera = camera_id
 
     def place(self, pose):
         """The period's odometry: a robot-frame ball goes to the field frame."""
@@ -71,4 +85,6 @@ class Eyes:
         """No ball for max_age: the head back to where it looks for one (once)."""
         if not self.homed and self.seen(now) is None:
             robot.set_head(*head.HOME, head.SPEED_FRACTION)
+            if self.camera != 0:
+                self.use_camera(robot, 0)
             self.homed = True

@@ -55,6 +55,10 @@ class Robot:
             self.life = self.session.service("ALAutonomousLife")
         except Exception:  # noqa: BLE001  (NAOqi 1.x has none: nothing to disable)
             self.life = None
+        try:
+            self.video = self.session.service("ALVideoDevice")
+        except Exception:  # noqa: BLE001  (without it the top camera stays active)
+            self.video = None
         self.redball = None
 
     def call(self, what, fn, *args):
@@ -145,6 +149,11 @@ class Robot:
     def set_head(self, yaw, pitch, fraction):
         self.call("ALMotion.setAngles", self.motion.setAngles, HEAD,
                   [float(yaw), float(pitch)], float(fraction))
+
+    def set_camera(self, camera_id):
+        """Makes camera 0 (top) or 1 (bottom) the one ALRedBallDetection sees with."""
+        if self.video is not None:
+            self.call("ALVideoDevice.setActiveCamera", self.video.setActiveCamera, camera_id)
 
     def posture_family(self):
         return str(self.call("ALRobotPosture.getPostureFamily", self.posture.getPostureFamily))

@@ -1,7 +1,8 @@
 """A NAOqi stand-in for tests: a robot emulator at the NAOqi level, on loopback, through
 the same libqi as the agent (`qi.Session().listenStandalone`).
 
-It registers ALMotion, ALMemory, ALRobotPosture, ALAutonomousLife and ALRedBallDetection
+It registers ALMotion, ALMemory, ALRobotPosture, ALAutonomousLife, ALVideoDevice and
+ALRedBallDetection
 with the methods the agent calls, as strict as NAOqi's documentation (standin_world.py says
 what each follows): unknown ALMemory keys raise "Data not found", events come through
 `ALMemory.subscriber(key).signal`, moveToward without a config walks the Default gait, and
@@ -159,7 +160,7 @@ class ALMotion(Service):
             raise RuntimeError(f"ALMotion.getPosition: the stand-in knows {CAMERAS} in "
                                f"FRAME_ROBOT ({FRAME_ROBOT}), got {name!r}, {frame!r}")
         with Locked(self, "ALMotion.getPosition") as w:
-            return w.camera()
+            return w.camera(CAMERAS.index(name))
 
     @qi.bind(qi.List(qi.Float), [qi.Dynamic, qi.Bool])
     def getAngles(self, names, use_sensors):
@@ -261,6 +262,22 @@ class ALAutonomousLife(Service):
             w.life = state
 
 
+class ALVideoDevice(Service):
+    @qi.bind(qi.Bool, [qi.Int32])
+    def setActiveCamera(self, cid):
+        if isinstance(cid, bool) or cid not in (0, 1):
+            raise RuntimeError(f"ALVideoDevice.setActiveCamera: no camera {cid!r}")
+        with Locked(self, "ALVideoDevice.setActiveCamera") as w:
+            w.note("setActiveCamera", cid)
+            w.active_camera = cid
+            return True
+
+    @qi.bind(qi.Int32)
+    def getActiveCamera(self):
+        with Locked(self, "ALVideoDevice.getActiveCamera") as w:
+            return w.active_camera
+
+
 class ALRedBallDetection(Service):
     @qi.bind(qi.Void, [qi.String, qi.Int32, qi.Float])
     def subscribe(self, name, period, precision):
@@ -337,6 +354,7 @@ def main(argv=None):
     for name, cls in (("ALMotion", ALMotion), ("ALMemory", ALMemory),
                       ("ALRobotPosture", ALRobotPosture),
                       ("ALAutonomousLife", ALAutonomousLife),
+                      ("ALVideoDevice", ALVideoDevice),
                       ("ALRedBallDetection", ALRedBallDetection),
                       ("NaodrlStandIn", NaodrlStandIn)):
         session.registerService(name, cls(world))

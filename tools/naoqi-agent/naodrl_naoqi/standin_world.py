@@ -15,8 +15,9 @@ under one lock. What it holds to, each from NAOqi's documentation:
 - the head: HeadYaw and HeadPitch move towards setAngles' targets at the fraction of their
   top speeds (473.7, 412.2 deg/s) given, inside the yaw-dependent limits (head.py); the top
   camera sits 58.71 mm ahead of and 63.64 mm above HeadPitch, tilted 1.2 deg down, HeadYaw
-  126.5 mm above the torso; the ball is seen (redBallDetected, an event) only inside the
-  camera's 60.97 x 47.64 deg field of view;
+  126.5 mm above the torso, the bottom one 50.71 mm ahead and 17.74 mm above, tilted 39.7
+  deg; the ball is seen (redBallDetected, an event) by the active camera (ALVideoDevice's,
+  the top one at boot) only inside its 60.97 x 47.64 deg field of view;
 - Autonomous Life: "solitary" at boot; while it is not "disabled" and the robot is awake, it
   turns the head about (basic awareness) against whatever the agent asked;
 - the chest button as on NAO 2.x: a press speaks the IP, a double press toggles Autonomous
@@ -43,8 +44,8 @@ MOVE_CONFIGS = {
 HEAD_SPEED = (math.radians(473.7), math.radians(412.2))  # rad/s at fraction 1.0
 TORSO_HEIGHT_M = 0.315  # the NAOqi walk's torso height (the top camera 0.505 m up at pitch 0)
 NECK_M = 0.1265
-CAMERA_OFFSET = (0.05871, 0.06364)  # ahead of and above HeadPitch, m
-CAMERA_TILT = math.radians(1.2)
+# Top and bottom camera: ahead of and above HeadPitch (m), tilt down (rad).
+CAMERA_MOUNTS = ((0.05871, 0.06364, math.radians(1.2)), (0.05071, 0.01774, math.radians(39.7)))
 HFOV, VFOV = math.radians(60.97), math.radians(47.64)
 FALLEN_KEY = "robotHasFallen"
 FALLING_KEY = "ALMotion/RobotIsFalling"
@@ -104,6 +105,7 @@ class World:
         self.head = [0.0, 0.0]
         self.head_target = [0.0, 0.0]
         self.head_fraction = 0.0
+        self.active_camera = 0
         self.chest_down_t = None
         self.chest_release_t = -1e9
         self.memory = {CHEST_KEY: 0.0}
@@ -183,15 +185,15 @@ class World:
         self.fall_stage = None
         self.family = "Standing"
 
-    def camera(self):
-        """The top camera's 6D pose in FRAME_ROBOT from the head's angles."""
+    def camera(self, cid=None):
+        """A camera's (the active one's) 6D pose in FRAME_ROBOT from the head's angles."""
         yaw, pitch = self.head
-        ahead, up = CAMERA_OFFSET
+        ahead, up, tilt = CAMERA_MOUNTS[self.active_camera if cid is None else cid]
         # HeadPitch turns the offset about y (positive down), HeadYaw about z.
         fx = ahead * math.cos(pitch) + up * math.sin(pitch)
         fz = -ahead * math.sin(pitch) + up * math.cos(pitch)
         return [fx * math.cos(yaw), fx * math.sin(yaw), TORSO_HEIGHT_M + NECK_M + fz,
-                0.0, pitch + CAMERA_TILT, yaw]
+                0.0, pitch + tilt, yaw]
 
     def set_head(self, yaw, pitch, fraction):
         if not head.within(yaw, pitch):
@@ -302,7 +304,7 @@ class World:
         now = time.time()
         self.raise_event("redBallDetected", [
             [int(now), int((now % 1.0) * 1e6)], [alpha, beta, size, size], list(cam),
-            list(cam), 0])
+            list(cam), self.active_camera])
 
     def stats(self):
         goals = sum(1 for e in self.episodes if e[0])
