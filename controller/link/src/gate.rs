@@ -310,7 +310,10 @@ mod tests {
         assert!(!g.on_command(&stray, T0 + 1050 * MS));
         assert!(g.on_command(&cmd(1, 0, 300), T0 + 1100 * MS));
         let s = g.stats();
-        assert_eq!((s.newcomers_refused, s.stale_session, s.bridge_restarts), (2, 0, 0));
+        assert_eq!(
+            (s.newcomers_refused, s.stale_session, s.bridge_restarts),
+            (2, 0, 0)
+        );
         // The bridge's last command lapsed (300 ms after its receipt): a new session is let
         // in, and the old one is never let in again.
         stray.seq = 3;

@@ -149,7 +149,6 @@ class Agent:
             r.start_ball_detection(WHO)
             r.set_head(*head.HOME, head.SPEED_FRACTION)
             self.eyes.use_camera(r, 0)
-            self.eyes.homed = True
 
     def lost(self, e):
         self.c["naoqi_lost"] += 1
@@ -296,7 +295,7 @@ class Agent:
         self.c["states"] += 1
         self.sent_in_episode += 1
         if self.a.ball_source == "naoqi":
-            self.eyes.home_if_lost(self.robot, now)
+            self.eyes.search_if_lost(self.robot, now)
 
     # ------------------------------------------------------------ the loop
     def handle(self, item):

@@ -8,7 +8,9 @@ the joints' limits (`head.py`), and the ray is projected through the camera's po
 ALMotion reports it from the joint sensors (`getPosition(camera, FRAME_ROBOT, True)`), not a
 fixed height and pitch. The top camera cannot look at the feet: a ball nearer than
 NEAR_M switches to the bottom camera, one farther than FAR_M back to the top one. With no
-ball for `max_age` the head goes back to `head.HOME`, the top camera active.
+ball for `max_age` the top camera is made active and the head scans for it: yaw through
+`head.SCAN` at `head.HOME`'s pitch, one position every SCAN_PERIODS states (the camera's
+61 deg overlap from one to the next).
 """
 
 import math
@@ -16,6 +18,7 @@ import math
 from . import geometry, head, naoqi
 
 NEAR_M, FAR_M = 0.45, 0.70
+SCAN_PERIODS = 3
 
 
 class Eyes:
@@ -28,7 +31,7 @@ class Eyes:
         self.ball = None  # ((x, y) mm in the field frame, receipt us)
         self.fresh = False
         self.stamp = None
-        self.homed = False
+        self.scan_at = 0  # states published while lost
         self.head_moves = 0
         self.camera = 0
 
@@ -57,7 +60,6 @@ class Eyes:
         rel = geometry.ball_on_ground(b[1], b[2], camera, self.radius)
         robot.set_head(*head.centre_on(robot.head_angles(), b[1]), head.SPEED_FRACTION)
         self.head_moves += 1
-        self.homed = False
         if rel is not None:
             self.see((1000.0 * rel[0], 1000.0 * rel[1]), "robot", now)
             d = math.hypot(rel[0], rel[1])
@@ -81,10 +83,14 @@ class Eyes:
             return None
         return self.ball[0], now - self.ball[1]
 
-    def home_if_lost(self, robot, now):
-        """No ball for max_age: the head back to where it looks for one (once)."""
-        if not self.homed and self.seen(now) is None:
-            robot.set_head(*head.HOME, head.SPEED_FRACTION)
+    def search_if_lost(self, robot, now):
+        """Once a state: no ball for max_age, the next scan position now and then."""
+        if self.seen(now) is not None:
+            self.scan_at = 0
+            return
+        if self.scan_at % SCAN_PERIODS == 0:
+            yaw = head.SCAN[(self.scan_at // SCAN_PERIODS) % len(head.SCAN)]
+            robot.set_head(yaw, head.HOME[1], head.SPEED_FRACTION)
             if self.camera != 0:
                 self.use_camera(robot, 0)
-            self.homed = True
+        self.scan_at += 1

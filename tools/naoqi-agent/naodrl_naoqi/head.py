@@ -15,6 +15,8 @@ PITCH_TABLE = ((0.0, -38.5, 29.5), (27.85, -38.5, 24.2), (43.3, -31.4, 21.2),
 # Where the head looks when no ball is seen: straight ahead, 15 deg down (the top camera
 # then sees the ground from about half a metre to the horizon).
 HOME = (0.0, math.radians(15.0))
+# Head yaws the search for a lost ball goes through, at HOME's pitch.
+SCAN = tuple(math.radians(d) for d in (0.0, 45.0, 90.0, 45.0, 0.0, -45.0, -90.0, -45.0))
 # The fraction of the joints' top speed the head moves at.
 SPEED_FRACTION = 0.2
 
