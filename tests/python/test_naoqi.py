@@ -120,7 +120,10 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
     (sped up SPEED times: the agent's period scaled alike, its logic unchanged) and against
     robot-sim (lock-step); the goal rates agree within 2 standard errors of their
     difference. The agent woke the robot and stood it up first, and rested it at exit."""
-    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=SPEED, period=0.2 / SPEED,
+    # Half the speed of old: the agent's per-period NAOqi calls (posture, start key,
+    # odometry, velocity, and per image the camera pose and the head) must fit a period.
+    speed = SPEED / 2
+    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=speed, period=0.2 / speed,
               policy=learned_policy, tag="gr")
     try:
         t0 = time.monotonic()

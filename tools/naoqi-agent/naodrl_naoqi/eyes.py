@@ -8,17 +8,17 @@ the joints' limits (`head.py`), and the ray is projected through the camera's po
 ALMotion reports it from the joint sensors (`getPosition(camera, FRAME_ROBOT, True)`), not a
 fixed height and pitch. The top camera cannot look at the feet: a ball nearer than
 NEAR_M switches to the bottom camera, one farther than FAR_M back to the top one. With no
-ball for `max_age` the top camera is made active and the head scans for it: yaw through
-`head.SCAN` at `head.HOME`'s pitch, one position every SCAN_PERIODS states (the camera's
-61 deg overlap from one to the next).
+ball for `max_age` the head scans for it: yaw through `head.SCAN` at `head.HOME`'s pitch,
+each position looked at with the top camera (far) and then the bottom one (near), each for
+SCAN_PERIODS states (the cameras' 61 deg overlap from one position to the next).
 """
 
 import math
 
 from . import geometry, head, naoqi
 
-NEAR_M, FAR_M = 0.45, 0.70
-SCAN_PERIODS = 3
+NEAR_M, FAR_M = 0.60, 0.90
+SCAN_PERIODS = 2
 
 
 class Eyes:
@@ -58,7 +58,8 @@ class Eyes:
         self.stamp = b[0]
         camera = robot.camera_pose(b[3])
         rel = geometry.ball_on_ground(b[1], b[2], camera, self.radius)
-        robot.set_head(*head.centre_on(robot.head_angles(), b[1]), head.SPEED_FRACTION)
+        robot.set_head(*head.centre_on(head.angles_of_camera(camera, b[3]), b[1]),
+                       head.SPEED_FRACTION)
         self.head_moves += 1
         if rel is not None:
             self.see((1000.0 * rel[0], 1000.0 * rel[1]), "robot", now)
@@ -89,8 +90,11 @@ class Eyes:
             self.scan_at = 0
             return
         if self.scan_at % SCAN_PERIODS == 0:
-            yaw = head.SCAN[(self.scan_at // SCAN_PERIODS) % len(head.SCAN)]
-            robot.set_head(yaw, head.HOME[1], head.SPEED_FRACTION)
-            if self.camera != 0:
-                self.use_camera(robot, 0)
+            k = self.scan_at // SCAN_PERIODS
+            camera = k % 2
+            if camera == 0:
+                yaw = head.SCAN[(k // 2) % len(head.SCAN)]
+                robot.set_head(yaw, head.HOME[1], head.SPEED_FRACTION)
+            if self.camera != camera:
+                self.use_camera(robot, camera)
         self.scan_at += 1

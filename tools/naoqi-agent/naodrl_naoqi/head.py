@@ -44,6 +44,16 @@ def within(yaw, pitch, tol=1e-6):
     return abs(y - yaw) <= tol and abs(p - pitch) <= tol
 
 
+# How far down each camera looks at HeadPitch 0 (top, bottom: Aldebaran's V4-V6 mounts).
+CAMERA_TILT = (math.radians(1.2), math.radians(39.7))
+
+
+def angles_of_camera(camera, camera_id):
+    """(HeadYaw, HeadPitch) from a camera's 6D pose in FRAME_ROBOT: its yaw and its pitch
+    less the mount's tilt (the torso upright; one qi call fewer than getAngles)."""
+    return camera[5], camera[4] - CAMERA_TILT[1 if camera_id == 1 else 0]
+
+
 def centre_on(angles, center):
     """The head angles that put a detection at the image centre: the current (yaw, pitch)
     plus the detection's angular offset (alpha positive left = more yaw, beta positive down

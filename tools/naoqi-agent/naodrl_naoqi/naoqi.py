@@ -142,10 +142,6 @@ class Robot:
         p = self.call("ALMotion.getPosition", self.motion.getPosition, name, FRAME_ROBOT, True)
         return [float(v) for v in p]
 
-    def head_angles(self):
-        a = self.call("ALMotion.getAngles", self.motion.getAngles, HEAD, True)
-        return float(a[0]), float(a[1])
-
     def set_head(self, yaw, pitch, fraction):
         self.call("ALMotion.setAngles", self.motion.setAngles, HEAD,
                   [float(yaw), float(pitch)], float(fraction))

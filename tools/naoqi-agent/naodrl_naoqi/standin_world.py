@@ -312,5 +312,6 @@ class World:
                 "episode_log": self.episodes, "events": self.events, "calls": self.calls,
                 "executed": self.executed, "head": self.head, "life": self.life,
                 "head_limit_violations": self.head_limit_violations,
-                "true_pose": self.true_pose(), "family": self.family, "awake": self.awake,
+                "true_pose": self.true_pose(), "true_ball": list(self.plant.world()[1]),
+                "active_camera": self.active_camera, "family": self.family, "awake": self.awake,
                 "walking": self.walk_velocity() != (0.0, 0.0, 0.0), "cmd": self.cmd}
