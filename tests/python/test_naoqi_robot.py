@@ -133,12 +133,12 @@ def test_a_robot_without_the_start_key_walks_on_events_not_polls(naodrl_bin, pla
         agent = rig.start_agent("--start-pose=-1200,300,30", "--reconnect-max", "0.5",
                                 url=relay.url)
         bridge = FakeBridge(rig)
+        assert wait_for(lambda: states, timeout=20), "no state"
+        first = states[0][1]
         bridge.velocity = (50.0, 0.0, 0.0)
         ev = rig.walking_after(0.0, timeout=20)
         assert ev, "never walked without the start key"
         timings["no_start_key_start_to_walk_s"] = ev[0] - t_start
-        assert wait_for(lambda: states), "no state"
-        first = states[0][1]
         assert list(first.odometry) == [-1200.0, 300.0, 30.0], list(first.odometry)
         names = [n for _, n, _ in rig.stats()["events"]]
         assert names.index("setLifeState") < names.index("wakeUp"), names
