@@ -7,13 +7,20 @@ use fmi2::Values;
 use crate::fmu::vr::*;
 use nao_plant::{DribblingModel, KickModel, MountainCarParams, PlantConfig, Task, TaskConfig};
 
-/// The names of `model`'s items: the kicking models, then the dribbling ones not already
-/// named.
+/// The names of `model`'s items: the 2D readings (kicking's, then dribbling's not already
+/// named), then `nao-3d`, which came after them, so that no item's number moved when it came.
 pub(crate) fn model_items() -> Vec<String> {
-    let mut names: Vec<String> = KickModel::ALL.iter().map(name).collect();
-    for n in DribblingModel::ALL.iter().map(name) {
-        if !names.contains(&n) {
-            names.push(n);
+    let kick = KickModel::ALL.iter().map(|m| (name(m), m.is_3d()));
+    let dribble = DribblingModel::ALL.iter().map(|m| (name(m), m.is_3d()));
+    let all: Vec<(String, bool)> = kick.chain(dribble).collect();
+    let mut names: Vec<String> = Vec::new();
+    let in_order = all
+        .iter()
+        .filter(|(_, d3)| !d3)
+        .chain(all.iter().filter(|(_, d3)| *d3));
+    for (n, _) in in_order {
+        if !names.contains(n) {
+            names.push(n.clone());
         }
     }
     names
@@ -80,4 +87,17 @@ pub(crate) fn read_config(v: &Values) -> Result<PlantConfig, String> {
         .validate()
         .map_err(|e| format!("configuration: {e}"))?;
     Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    /// An SSP file or a master that set `model` by number keeps its reading: the items
+    /// numbered before `nao-3d` came keep their numbers (1 eq2, 2 authors-2d, 3 eq6).
+    #[test]
+    fn no_model_number_moved_when_nao_3d_came() {
+        assert_eq!(
+            super::model_items(),
+            ["eq2", "authors-2d", "eq6", "nao-3d"].map(String::from)
+        );
+    }
 }
