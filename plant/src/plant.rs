@@ -86,6 +86,9 @@ pub enum SnapshotError {
 }
 
 /// Robot and ball, for telemetry and the robot emulator.
+// The soccer view carries nao-3d's body; it is a value handed out once a step, and boxing it
+// would allocate at every call for the mountain car's sake.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum WorldView {
     /// Kicking or dribbling.
