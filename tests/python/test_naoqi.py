@@ -140,9 +140,11 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
     (sped up SPEED times: the agent's period scaled alike, its logic unchanged) and against
     robot-sim (lock-step); the goal rates agree within 2 standard errors of their
     difference. The agent woke the robot and stood it up first, and rested it at exit."""
-    # Half the speed of old: the agent's per-period NAOqi calls (posture, start key,
-    # odometry, velocity, and per image the camera pose and the head) must fit a period.
-    speed = SPEED / 2
+    # A quarter of the old speed: the agent's per-period NAOqi calls (posture, start key,
+    # odometry, velocity, and per image the camera pose and the head) must fit a period, on a
+    # loaded machine too (at half the old speed a busy two-core machine missed periods and
+    # scored 0.25 against robot-sim's 0.43).
+    speed = SPEED / 4
     rig = Rig(scratch, naodrl_bin, plant_fmu, speed=speed, period=0.2 / speed,
               policy=learned_policy, tag="gr")
     try:
