@@ -69,10 +69,51 @@ fn simulated(r: &Reference) -> String {
     std::fs::read_to_string(&out).expect("the output CSV")
 }
 
+/// The rows of the CSV `text` restricted to the columns named `columns`, in that order, each
+/// row written back as CSV: a reference holds the outputs it was recorded with, and an output
+/// added since (nao-3d's, which the 2D models leave at 0) is not part of it.
+fn columns_of(text: &str, columns: &[String]) -> Vec<String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes());
+    let mut rows = reader.records().map(|r| r.expect("a CSV row"));
+    let header = rows.next().expect("a header");
+    let index: Vec<usize> = columns
+        .iter()
+        .map(|c| {
+            header
+                .iter()
+                .position(|h| h == c)
+                .unwrap_or_else(|| panic!("column {c} is not simulated any more"))
+        })
+        .collect();
+    let line = |r: &csv::StringRecord| {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(index.iter().map(|&i| &r[i])).unwrap();
+        String::from_utf8(w.into_inner().unwrap())
+            .unwrap()
+            .trim_end()
+            .to_owned()
+    };
+    std::iter::once(line(&header))
+        .chain(rows.map(|r| line(&r)))
+        .collect()
+}
+
 fn check(r: &Reference) {
-    let got = simulated(r);
     let want = std::fs::read_to_string(repo(r.csv)).expect("the reference CSV");
-    let (g, w): (Vec<_>, Vec<_>) = (got.lines().collect(), want.lines().collect());
+    let header = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(want.as_bytes())
+        .records()
+        .next()
+        .expect("a header")
+        .expect("a CSV header");
+    let columns: Vec<String> = header.iter().map(str::to_owned).collect();
+    let (g, w) = (
+        columns_of(&simulated(r), &columns),
+        columns_of(&want, &columns),
+    );
     let bless = "cargo test --release -p naodrl-integration -- --ignored reference::bless";
     assert_eq!(
         g.len(),

@@ -236,7 +236,7 @@ fn unknown_value_references_nan_and_ranges_are_refused_by_name() {
     expect_err(
         i.set_real(&[U.0], &[1e9]),
         Status::Error,
-        "outside [-1000, 1000]",
+        "outside [-1e3, 1e3]",
     );
     expect_err(
         i.set_real(&[X.0], &[1.0]),
