@@ -55,14 +55,3 @@ def scratch(tmp_path, request):
     path = Path(base) / "pytest" / request.node.name
     path.mkdir(parents=True, exist_ok=True)
     return path
-
-
-@pytest.fixture(scope="session")
-def learned_policy(naodrl_bin, tmp_path_factory):
-    """A NeASh-SrcHQ policy learned on the eq2 kicking plant (robot-sim's default), 1000
-    episodes of the main job's runner: about a second."""
-    out = tmp_path_factory.mktemp("learned")
-    subprocess.run([str(naodrl_bin), "run", str(ROOT / "scenarios" / "kicking-2d-eq2.toml"),
-                    "--schemes", "NeASh-SrcHQ", "--runs", "1", "--episodes", "1000",
-                    "--quiet", "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
-    return out / "policies" / "NeASh-SrcHQ-run-0.policy"

@@ -11,27 +11,144 @@ import json
 import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
-from naoqi_rig import AGENT_DIR, Rig, free_port, meeting_point, popen, py_env
 from procs import stop
 
 ROOT = Path(__file__).resolve().parents[2]
+AGENT_DIR = ROOT / "tools" / "naoqi-agent"
+sys.path.insert(0, str(AGENT_DIR))
+
+qi = pytest.importorskip("qi")
+zenoh = pytest.importorskip("zenoh")
 
 from naodrl_naoqi import geometry, speeds  # noqa: E402
 from naodrl_naoqi.link import walk_command_t  # noqa: E402
 
-# The agent's first and last calls that the stand-in notes: Autonomous Life off, a walk left
-# running stopped, the robot woken and stood up; at exit stopMove, rest, Autonomous Life
-# back as it was ("solitary", the stand-in's boot state).
-START_CALLS = ["setLifeState", "stopMove", "wakeUp", "goToPosture"]
-EXIT_CALLS = ["stopMove", "rest", "setLifeState"]
 EPISODES = 60  # per robot in the goal-rate comparison
 SPEED = 10.0  # stand-in periods per 0.2 s of wall clock in that comparison
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def meeting_point(port):
+    """This test's zenoh peer, listening on the private endpoint everyone else joins."""
+    conf = {"mode": "peer", "listen": {"endpoints": [f"tcp/127.0.0.1:{port}"]},
+            "scouting": {"multicast": {"enabled": False},
+                         "gossip": {"enabled": True, "multihop": True}},
+            "transport": {"link": {"tx": {"lease": 1000, "keep_alive": 4}}}}
+    return zenoh.open(zenoh.Config.from_json5(json.dumps(conf)))
+
+
+def py_env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(AGENT_DIR) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def popen(cmd, err):
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=open(err, "wb"),
+                            env=py_env())
+
+
+class Rig:
+    """A stand-in, an agent and a bridge on private ports; `standin()` is the test's qi
+    handle on the stand-in's NaodrlStandIn service."""
+
+    def __init__(self, d, naodrl_bin, plant_fmu, speed=1.0, period=0.2, timeout=0.5,
+                 policy=None, tag="r"):
+        self.d, self.bin, self.fmu, self.speed = d, str(naodrl_bin), plant_fmu, speed
+        self.zport, self.qport = free_port(), free_port()
+        self.robot = f"{tag}{self.zport}"
+        self.ep = f"tcp/127.0.0.1:{self.zport}"
+        self.url = f"tcp://127.0.0.1:{self.qport}"
+        self.period, self.timeout, self.policy = period, timeout, policy
+        self.z = meeting_point(self.zport)
+        self.procs, self.qs, self.n = [], None, 0
+
+    def start_standin(self):
+        self.n += 1
+        p = popen([sys.executable, "-m", "naodrl_naoqi.standin", "--listen", self.url,
+                   "--fmu", self.fmu, "--speed", str(self.speed),
+                   "--stats", str(self.d / f"standin{self.n}.json")],
+                  self.d / f"standin{self.n}.err")
+        self.procs.append(p)
+        end = time.monotonic() + 20
+        while True:
+            try:
+                s = qi.Session()
+                s.connect(self.url)
+                self.qs = s
+                self.ctl = s.service("NaodrlStandIn")
+                return p
+            except RuntimeError:
+                if time.monotonic() > end or p.poll() is not None:
+                    raise AssertionError("the stand-in did not come up")
+                time.sleep(0.05)
+
+    def start_agent(self, *extra):
+        p = popen([sys.executable, "-m", "naodrl_naoqi.agent", "--url", self.url,
+                   "--robot", self.robot, "--endpoint", self.ep, "--period", str(self.period),
+                   "--timeout", str(self.timeout), "--stats", str(self.d / "agent.json"),
+                   *extra], self.d / "agent.err")
+        self.procs.append(p)
+        return p
+
+    def start_bridge(self, k=0, extra=()):
+        cmd = [self.bin, "robot", "--robot", self.robot, "--endpoint", self.ep,
+               "--stats", str(self.d / f"bridge{k}.json"), *extra]
+        if self.policy:
+            cmd += ["--policy", str(self.policy)]
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
+                             stderr=open(self.d / f"bridge{k}.err", "wb"))
+        self.procs.append(p)
+        return p
+
+    def stats(self):
+        return json.loads(self.ctl.report())
+
+    def wait_event(self, name, after, pred=lambda a: True, timeout=10.0):
+        """The stand-in's first `name` call after monotonic time `after`, or None."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            try:
+                for t, n, a in self.stats()["events"]:
+                    if n == name and t > after and pred(a):
+                        return t, a
+            except RuntimeError:
+                pass
+            time.sleep(0.02)
+        return None
+
+    def walking_after(self, after, timeout=10.0):
+        return self.wait_event("moveToward", after, lambda a: a[0] > 0.0, timeout)
+
+    def close(self):
+        for p in self.procs:
+            stop(p)
+        if self.qs:
+            self.qs.close()
+        self.z.close()
+
+
+@pytest.fixture(scope="module")
+def learned_policy(naodrl_bin, tmp_path_factory):
+    """A NeASh-SrcHQ policy learned on the eq2 kicking plant (robot-sim's default), 1000
+    episodes of the main job's runner: about a second."""
+    out = tmp_path_factory.mktemp("learned")
+    subprocess.run([str(naodrl_bin), "run", str(ROOT / "scenarios" / "kicking-2d-eq2.toml"),
+                    "--schemes", "NeASh-SrcHQ", "--runs", "1", "--episodes", "1000",
+                    "--quiet", "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
+    return out / "policies" / "NeASh-SrcHQ-run-0.policy"
 
 
 def rate(goals, n):
@@ -140,12 +257,7 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
     (sped up SPEED times: the agent's period scaled alike, its logic unchanged) and against
     robot-sim (lock-step); the goal rates agree within 2 standard errors of their
     difference. The agent woke the robot and stood it up first, and rested it at exit."""
-    # A quarter of the old speed: the agent's per-period NAOqi calls (posture, start key,
-    # odometry, velocity, and per image the camera pose and the head) must fit a period, on a
-    # loaded machine too (at half the old speed a busy two-core machine missed periods and
-    # scored 0.25 against robot-sim's 0.43).
-    speed = SPEED / 4
-    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=speed, period=0.2 / speed,
+    rig = Rig(scratch, naodrl_bin, plant_fmu, speed=SPEED, period=0.2 / SPEED,
               policy=learned_policy, tag="gr")
     try:
         t0 = time.monotonic()
@@ -163,7 +275,8 @@ def test_the_stand_in_scores_as_robot_sim_does(naodrl_bin, plant_fmu, learned_po
         # The agent's calls: the stand-in's own episode resets are logged beside them, and
         # one may fall after the agent's last call.
         ev = [n for _, n, _ in rig.stats()["events"] if n != "reset"]
-        assert ev[:4] == START_CALLS and ev[-3:] == EXIT_CALLS, (ev[:4], ev[-3:])
+        assert ev[:2] == ["wakeUp", "goToPosture"] and ev[-2:] == ["stopMove", "rest"], \
+            (ev[:3], ev[-3:])
         a = json.loads((scratch / "agent.json").read_text())
         assert a["counters"]["naoqi_lost"] == 0 and a["gate"]["accepted"] > 100
     finally:
@@ -239,7 +352,7 @@ def test_learning_through_the_agent_gets_the_plants_kick_rewards_from_the_bridge
 
 def test_faults_stop_the_walk_in_time_and_the_loop_recovers(naodrl_bin, plant_fmu, scratch):
     """At the real clock (period 0.2 s, agent timeout 0.5 s): malformed and NaN commands are
-    counted and change nothing; a fall and the episode button stop the walk within one control
+    counted and change nothing; a fall and a chest press stop the walk within one control
     period; the bridge killed -> stopMove within the agent's timeout; the stand-in killed
     and restarted -> the agent reconnects and walks again; SIGINT -> stopMove, rest."""
     rig = Rig(scratch, naodrl_bin, plant_fmu, tag="ft")
@@ -260,20 +373,20 @@ def test_faults_stop_the_walk_in_time_and_the_loop_recovers(naodrl_bin, plant_fm
         time.sleep(0.5)
         assert rig.walking_after(t), "the junk stopped the loop"
         # A fall: stopMove within one control period, then up again and walking.
-        t_fall = rig.ctl.fall(False)
+        t_fall = rig.ctl.fall()
         ev = rig.wait_event("stopMove", t_fall)
         assert ev, "no stopMove after the fall"
         timings["fall_to_stopMove_s"] = ev[0] - t_fall
         assert rig.wait_event("goToPosture", t_fall), "the agent did not stand up again"
         assert rig.walking_after(ev[0]), "no walk after the fall"
-        # The episode button (the front head tactile sensor).
+        # The chest button.
         time.sleep(0.5)
-        t_press = rig.ctl.touch("FrontTactilTouched", True)
+        t_press = rig.ctl.press_chest(True)
         ev = rig.wait_event("stopMove", t_press)
-        assert ev, "no stopMove after the button press"
-        timings["button_to_stopMove_s"] = ev[0] - t_press
+        assert ev, "no stopMove after the chest press"
+        timings["chest_to_stopMove_s"] = ev[0] - t_press
         time.sleep(0.3)
-        t_release = rig.ctl.touch("FrontTactilTouched", False)
+        t_release = rig.ctl.press_chest(False)
         assert rig.walking_after(t_release), "no walk after the release"
         # The bridge hung (SIGSTOP: its token outlives it by the 1 s lease): the agent's
         # own timeout stops the walk.
@@ -310,13 +423,13 @@ def test_faults_stop_the_walk_in_time_and_the_loop_recovers(naodrl_bin, plant_fm
         timings["standin_restart_to_walk_s"] = ev[0] - t_restart
         assert agent.poll() is None
         assert stop(agent) == 0
-        names = [n for _, n, _ in rig.stats()["events"] if n != "reset"]
-        assert names[:4] == START_CALLS and names[-3:] == EXIT_CALLS, names
+        names = [n for _, n, _ in rig.stats()["events"]]
+        assert names[:2] == ["wakeUp", "goToPosture"] and names[-2:] == ["stopMove", "rest"]
         a = json.loads((scratch / "agent.json").read_text())
         c, g = a["counters"], a["gate"]
         assert c["cmd_malformed"] == 5 and g["malformed"] == 5, a
         assert g["non_finite"] == 1 and c["bridge_gone"] >= 2, a
-        assert c["falls"] == 1 and c["button_presses"] == 1, a
+        assert c["falls"] == 1 and c["chest_presses"] == 1, a
         assert c["naoqi_lost"] >= 1 and c["naoqi_connects"] == 2, a
         err = (scratch / "agent.err").read_text()
         assert "NAOqi lost" in err and "Traceback" not in err
@@ -325,7 +438,7 @@ def test_faults_stop_the_walk_in_time_and_the_loop_recovers(naodrl_bin, plant_fm
         print("timings:", timings)
         rig.close()
     assert timings["fall_to_stopMove_s"] < 0.2, timings
-    assert timings["button_to_stopMove_s"] < 0.2, timings
+    assert timings["chest_to_stopMove_s"] < 0.2, timings
     # Gate timeout 0.5 s from the last command's receipt (before the hang), a 10 ms poll.
     assert timings["bridge_hang_to_stopMove_s"] < 0.5 + 0.05, timings
     assert timings["bridge_kill_to_stopMove_s"] < 0.5 + 0.05, timings

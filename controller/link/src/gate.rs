@@ -9,17 +9,8 @@
 //!
 //! Commands with NaN or infinite velocities, stale sequence numbers within the bridge's
 //! session, from a session the bridge already left, or with no time to live left are
-//! dropped and counted.
-//!
-//! A newcomer never displaces a live session: one stray command of another session id (a
-//! test publisher, an old bridge) would otherwise walk the robot and retire the real
-//! bridge's session for good. A new session is let in only when there is none, when the
-//! current one's last command has lapsed (expired or timed out), or when a bridge's
-//! liveliness token went away since it was let in ([`RobotCommandGate::on_bridge_gone`]:
-//! the token carries no session id, so any bridge leaving counts). A session once replaced
-//! is never let in again. The token coming back ([`RobotCommandGate::on_bridge_appeared`])
-//! forgets the current session's sequence numbers, so that a bridge reusing its id starts
-//! afresh.
+//! dropped and counted. A new bridge session (a restarted bridge), or the bridge's liveliness
+//! token coming back ([`RobotCommandGate::on_bridge_appeared`]), starts afresh.
 
 use crate::lcm::LcmMessage;
 use crate::peer::{PeerOrder, SeqCheck};
@@ -53,8 +44,6 @@ pub struct GateStats {
     pub stale_seq: u64,
     /// Commands from a bridge session that was replaced by a newer one.
     pub stale_session: u64,
-    /// Commands of a new session refused while the current one was live.
-    pub newcomers_refused: u64,
     /// Bridge restarts seen as a new session id.
     pub bridge_restarts: u64,
     /// Commands with no time to live left on arrival (`age_us >= ttl_ms`).
@@ -82,8 +71,6 @@ pub struct RobotCommandGate {
     order: PeerOrder,
     /// The last accepted command and its time of receipt.
     last: Option<(WalkCommand, i64)>,
-    /// A bridge's token went away since the current session was let in.
-    token_gone: bool,
     stats: GateStats,
 }
 
@@ -94,7 +81,6 @@ impl RobotCommandGate {
             params,
             order: PeerOrder::default(),
             last: None,
-            token_gone: false,
             stats: GateStats::default(),
         }
     }
@@ -104,22 +90,10 @@ impl RobotCommandGate {
         self.stats
     }
 
-    /// The bridge's liveliness token (re)appeared: the current session's next command is
-    /// let in whatever its sequence number; another session is still a newcomer.
+    /// The bridge's liveliness token (re)appeared: the next command starts afresh, whatever
+    /// its session and sequence number.
     pub fn on_bridge_appeared(&mut self) {
-        self.order.rewind();
-    }
-
-    /// A bridge's liveliness token went away: the current session may be gone with it, so
-    /// a new one is let in at its first command.
-    pub fn on_bridge_gone(&mut self) {
-        self.token_gone = true;
-    }
-
-    /// Whether the current session still holds the robot: its last command is live and no
-    /// bridge token went away since it was let in.
-    fn current_holds(&self, now_us: i64) -> bool {
-        !self.token_gone && self.state(now_us) == GateState::Active
+        self.order.forget();
     }
 
     /// Handles an encoded command received at `now_us` (monotonic); returns whether it was
@@ -144,15 +118,10 @@ impl RobotCommandGate {
             self.stats.expired_on_arrival += 1;
             return false;
         }
-        if self.order.is_newcomer(cmd.session) && self.current_holds(now_us) {
-            self.stats.newcomers_refused += 1;
-            return false;
-        }
         match self.order.check(cmd.session, cmd.seq) {
             SeqCheck::Next => {}
             SeqCheck::NewSession { restart } => {
                 self.stats.bridge_restarts += u64::from(restart);
-                self.token_gone = false;
             }
             SeqCheck::Duplicate | SeqCheck::OutOfOrder => {
                 self.stats.stale_seq += 1;
@@ -268,8 +237,7 @@ mod tests {
     fn a_restarted_bridge_is_let_in_at_once_and_its_old_self_is_not() {
         let mut g = RobotCommandGate::new(GateParams::default());
         assert!(g.on_command(&cmd(500, 0, 600), T0));
-        // The old bridge's token went away; the restarted bridge: a new session, seq 1.
-        g.on_bridge_gone();
+        // The restarted bridge: a new session, seq 1 again.
         let mut fresh = cmd(1, 0, 600);
         fresh.session = BRIDGE + 1;
         fresh.vx = 42.0;
@@ -288,40 +256,6 @@ mod tests {
         assert!(!g.on_command(&c, T0));
         g.on_bridge_appeared();
         assert!(g.on_command(&c, T0));
-    }
-
-    #[test]
-    fn a_stray_session_does_not_displace_the_live_one() {
-        let mut g = RobotCommandGate::new(GateParams::default());
-        assert!(g.on_command(&cmd(10, 0, 300), T0));
-        // One walk command of another session id while the bridge's is live: refused.
-        let mut stray = cmd(1, 0, 500);
-        stray.session = 4242;
-        stray.vx = 999.0;
-        assert!(!g.on_command(&stray, T0 + 100 * MS));
-        assert_eq!(g.velocity(T0 + 100 * MS), [100.0, 10.0, -5.0]);
-        // The bridge goes on, neither stale nor replaced.
-        for k in 1..=5 {
-            assert!(g.on_command(&cmd(10 + k, 0, 300), T0 + k * 200 * MS));
-        }
-        // Its token coming back does not open the door to the stray either.
-        g.on_bridge_appeared();
-        stray.seq = 2;
-        assert!(!g.on_command(&stray, T0 + 1050 * MS));
-        assert!(g.on_command(&cmd(1, 0, 300), T0 + 1100 * MS));
-        let s = g.stats();
-        assert_eq!(
-            (s.newcomers_refused, s.stale_session, s.bridge_restarts),
-            (2, 0, 0)
-        );
-        // The bridge's last command lapsed (300 ms after its receipt): a new session is let
-        // in, and the old one is never let in again.
-        stray.seq = 3;
-        assert!(g.on_command(&stray, T0 + 1401 * MS));
-        assert_eq!(g.velocity(T0 + 1402 * MS)[0], 999.0);
-        assert!(!g.on_command(&cmd(2, 0, 300), T0 + 1500 * MS));
-        let s = g.stats();
-        assert_eq!((s.bridge_restarts, s.stale_session), (1, 1));
     }
 
     #[test]

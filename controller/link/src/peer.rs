@@ -89,25 +89,6 @@ impl PeerOrder {
     pub fn forget(&mut self) -> bool {
         self.current.take().is_some()
     }
-
-    /// Keeps the current session but forgets its sequence number: its next message is let
-    /// in whatever its number, while another session still counts as a newcomer (the
-    /// robot's gate, which must not let a newcomer displace a live session).
-    pub fn rewind(&mut self) {
-        if let Some((session, _)) = self.current {
-            self.current = Some((session, i64::MIN));
-        }
-    }
-
-    /// The current session, if any.
-    pub fn current_session(&self) -> Option<i64> {
-        self.current.map(|(session, _)| session)
-    }
-
-    /// Whether `session` would open a new session: neither the current one nor one left.
-    pub fn is_newcomer(&self, session: i64) -> bool {
-        self.current_session().is_some_and(|s| s != session) && !self.retired.contains(&session)
-    }
 }
 
 #[cfg(test)]
@@ -140,20 +121,6 @@ mod tests {
         assert!(o.forget());
         assert_eq!(o.check(0, 1), SeqCheck::NewSession { restart: false });
         assert_eq!(o.check(0, 2), SeqCheck::Next);
-    }
-
-    #[test]
-    fn rewinding_keeps_the_session_and_forgets_its_numbers() {
-        let mut o = PeerOrder::default();
-        o.rewind();
-        assert_eq!(o.current_session(), None);
-        assert_eq!(o.check(4, 90), SeqCheck::NewSession { restart: false });
-        o.rewind();
-        assert_eq!(o.current_session(), Some(4));
-        assert!(o.is_newcomer(5) && !o.is_newcomer(4));
-        assert_eq!(o.check(4, 1), SeqCheck::Next);
-        assert_eq!(o.check(5, 1), SeqCheck::NewSession { restart: true });
-        assert!(!o.is_newcomer(4), "a session left is stale, not new");
     }
 
     #[test]

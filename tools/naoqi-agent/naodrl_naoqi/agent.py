@@ -1,25 +1,17 @@
 """The NAOqi agent: `naodrl robot`'s other end on a real NAO.
 
-One loop owns every NAOqi call; zenoh's and libqi's callbacks only queue events into
-`link.inbox`, which wakes the loop at once (it otherwise ticks every `--poll` s):
-- start (and every reconnect): Autonomous Life disabled (it moves head and body against the
-  walk; restored at exit), a walk left running stopped, and only a robot that is not awake
-  and standing is woken and stood up (`StandInit`);
+One loop, polling every `--poll` s (10 ms), owns every NAOqi call:
 - commands from zenoh go through the gate (`gate.py`, the link's rules); a live command
-  is sent as `ALMotion.moveToward(x, y, theta, config)` normalised by the maxima of the
-  very move config it passes (`speeds.py`) each time it changes; no live command, the
-  bridge's token gone, a fall or the episode button -> `stopMove()` at once;
-- falls are ALMemory events (`ALMotion/RobotIsFalling`, `robotHasFallen`), and the posture
-  family is checked every period besides; after `--fall-settle` s the robot is stood up
-  and the next episode starts from where it stands now;
+  is sent as `ALMotion.moveToward` normalised by the robot's maxima (`speeds.py`) each time
+  it changes; no live command (expired, timed out after `--timeout`, none yet), the bridge's
+  token gone, a fall or a chest-button press -> `stopMove()` at the next poll;
 - every control period (`--period`, 0.2 s; the step waits for a fresh ball detection up to
-  half a period more, so that the command answers the newest image) it reads the odometry
-  once, the start-pose key and the posture family, and publishes `robot_state_t`;
-- the ball and the head: `eyes.py`;
+  half a period more, so that the command answers the newest image) it reads odometry and the
+  ball and publishes `robot_state_t`;
 - NAOqi lost -> the walk is considered stopped, nothing is published (the bridge's watchdog
   sees the silence), and the agent reconnects with doubling back-off (`--reconnect-max`),
   saying so on stderr; the next episode starts afresh after it;
-- SIGINT/SIGTERM -> stopMove, rest() and Autonomous Life restored, then exit 0.
+- SIGINT/SIGTERM -> stopMove and rest(), then exit 0.
 """
 
 import json
@@ -31,9 +23,8 @@ import sys
 import time
 from pathlib import Path
 
-from . import geometry, head, naoqi, speeds
+from . import geometry, naoqi, speeds
 from .cli import exit_without_finalising, parser
-from .eyes import Eyes
 from .gate import CommandGate
 from .link import Link, open_session, robot_state_t, walk_command_t
 
@@ -66,27 +57,23 @@ class Agent:
         self.next_connect = 0.0
         self.backoff = 0.1
         self.vmax = None
-        self.config = None  # the move config every moveToward carries
-        self.life_before = None  # Autonomous Life's state when first found enabled
         self.moving = None  # last moveToward (x, y, theta), None when stopped
-        self.halt = None  # None, "fallen" or "button"
-        self.fall_t = 0.0
+        self.halt = None  # None, "fallen" or "chest"
         self.start = None  # (n or None, field pose mm/rad)
         self.odom0 = None
-        self.eyes = Eyes(args.ball_radius, args.ball_max_age)
+        self.ball = None  # (x, y mm field, receipt us)
+        self.ball_stamp = None
+        self.fresh_ball = False
         self.next_step = 0
+        self.prev_fall = None
+        self.prev_chest = 0.0
         self.bridge_up = False
         self.bridges = 0
         self.stop_flag = False
         self.due = False
         self.c = {k: 0 for k in ("states", "move_toward", "stop_move", "naoqi_connects",
-                                 "naoqi_lost", "wake_ups", "falls", "button_presses",
-                                 "episodes_ended", "bridge_gone", "ball_msgs_bad",
-                                 "cmd_malformed")}
-
-    def sink(self, kind, value):
-        """libqi's threads: an ALMemory event for the loop."""
-        self.link.inbox.put((kind, value, mono_us()))
+                                 "naoqi_lost", "falls", "chest_presses", "episodes_ended",
+                                 "bridge_gone", "ball_msgs_bad", "cmd_malformed")}
 
     # ------------------------------------------------------------ NAOqi connection
     def connect(self):
@@ -94,61 +81,36 @@ class Agent:
         if now < self.next_connect:
             return
         try:
-            r = naoqi.Robot(self.a.url, self.sink)
-            try:
-                self.prepare(r)
-            except (naoqi.NaoqiLost, ValueError):
-                r.close()
-                raise
+            r = naoqi.Robot(self.a.url)
+            r.wake_and_stand(self.a.posture_speed)
+            if self.a.max_speed:
+                self.vmax = self.a.max_speed
+            else:
+                self.vmax = speeds.max_speeds(r.move_config_max(), self.a.step_period)
+            if self.a.ball_source == "naoqi":
+                r.start_ball_detection(WHO)
+            self.robot = r
         except (naoqi.NaoqiLost, ValueError) as e:
             self.next_connect = now + self.backoff
             log(f"NAOqi at {self.a.url} not reached ({e}); retrying in {self.backoff:.1f} s")
             self.backoff = min(self.backoff * 2, self.a.reconnect_max)
             return
-        self.robot = r
         self.c["naoqi_connects"] += 1
         self.backoff = 0.1
         self.moving = None
         self.halt = None
-        log(f"NAOqi up at {self.a.url}: standing; moveToward 1.0 = {self.vmax[0]:.0f} mm/s, "
-            f"{self.vmax[1]:.0f} mm/s, {self.vmax[2]:.0f} deg/s with {self.config}")
+        self.prev_fall = None
+        self.ball = None
+        self.ball_stamp = None
+        log(f"NAOqi up at {self.a.url}: awake, StandInit; moveToward 1.0 = "
+            f"{self.vmax[0]:.0f} mm/s, {self.vmax[1]:.0f} mm/s, {self.vmax[2]:.0f} deg/s")
         try:
-            # NAOqi may go again between the handshake and the first read: reconnect, as
+            # NAOqi may go again between the handshake and the first poll: reconnect, as
             # anywhere else, rather than let the loss escape the loop.
-            self.new_episode(r.read_key(naoqi.START_KEY), ended=self.sent_in_episode > 0)
+            self.new_episode(self.robot.poll().get(naoqi.START_KEY),
+                             ended=self.sent_in_episode > 0)
         except naoqi.NaoqiLost as e:
             self.lost(e)
-
-    def prepare(self, r):
-        """Autonomous Life off, no walk left running, standing (woken only if needed), the
-        events subscribed, the walk's maxima and config read."""
-        if not self.a.keep_life:
-            state = r.life_state()
-            if state not in (None, "disabled"):
-                if self.life_before is None:
-                    self.life_before = state
-                r.set_life("disabled")
-                log(f"Autonomous Life was {state!r}: disabled (restored at exit)")
-        r.stop_move()
-        r.subscribe(naoqi.FALLING_EVENT, "falling")
-        r.subscribe(naoqi.FALLEN_EVENT, "fallen")
-        r.subscribe(naoqi.BUTTONS[self.a.episode_button], "button")
-        if r.awake_and_standing():
-            log("the robot is awake and standing: not woken again")
-        else:
-            r.wake_and_stand(self.a.posture_speed)
-            self.c["wake_ups"] += 1
-        cfg = r.move_config_max()
-        self.config = speeds.walk_config(cfg)
-        if self.a.max_speed:
-            self.vmax = self.a.max_speed
-        else:
-            self.vmax = speeds.max_speeds(cfg, self.a.step_period)
-        if self.a.ball_source == "naoqi":
-            r.subscribe(naoqi.BALL_EVENT, "ball_event")
-            r.start_ball_detection(WHO)
-            r.set_head(*head.HOME, head.SPEED_FRACTION)
-            self.eyes.use_camera(r, 0)
 
     def lost(self, e):
         self.c["naoqi_lost"] += 1
@@ -176,41 +138,33 @@ class Agent:
             return
         x = speeds.normalise(v, self.vmax)
         if x != self.moving:
-            self.robot.move_toward(*x, self.config)
+            self.robot.move_toward(*x)
             self.c["move_toward"] += 1
             self.moving = x
 
     # ------------------------------------------------------------ episodes
-    def new_episode(self, start_value, ended, here=False):
+    def new_episode(self, start_value, ended):
         """The robot stands where an episode starts: re-zero the odometry there. If the
-        episode under way had states, a done state closes it first. The start pose is a
-        new placement's (NaoDrl/StartPose with a new n), else after a fall where the robot
-        stands now (`here`), else `--start-pose`; a missing key is no pose given."""
+        episode under way had states, a done state closes it first."""
         if ended:
             self.publish(done=True)
             self.episode += 1
             self.c["episodes_ended"] += 1
         self.sent_in_episode = 0
-        parsed = naoqi.parse_start(start_value)
-        placed = parsed is not None and (self.start is None or parsed[0] != self.start[0])
-        if parsed and (placed or not here):
+        parsed = naoqi.parse_start(start_value) if start_value is not None else None
+        if parsed:
             self.start = parsed
-        elif here and self.odom0 is not None:
-            self.start = (self.start[0], self.pose(self.robot.odometry()))
         else:
             x, y, th = self.a.start_pose
             self.start = (None, (x, y, math.radians(th)))
         self.odom0 = self.robot.odometry()
         self.gate.forget_command()
-        self.eyes.reset()
+        self.ball = None
 
     def halt_episode(self, halt, counter, why):
-        """A fall or the episode button: stop where the robot stands and close the episode
-        with a done state; nothing walks until `halt` is cleared."""
+        """A fall or a chest press: stop where the robot stands and close the episode with a
+        done state; nothing walks until `halt` is cleared."""
         self.c[counter] += 1
-        if self.halt is not None:
-            self.halt = halt
-            return
         self.halt = halt
         self.stop_walk(why)
         self.publish(done=True)
@@ -218,40 +172,60 @@ class Agent:
         self.c["episodes_ended"] += 1
         self.sent_in_episode = 0
 
-    def pose(self, odom):
+    def pose(self):
         """The robot's field pose (mm, mm, rad) from odometry since the episode's start."""
+        o = self.robot.odometry()
         mm = lambda p: (1000.0 * p[0], 1000.0 * p[1], p[2])  # noqa: E731
-        return geometry.field_pose(self.start[1], mm(self.odom0), mm(odom))
+        return geometry.field_pose(self.start[1], mm(self.odom0), mm(o))
 
-    # ------------------------------------------------------------ events
-    def on_fall(self, why):
-        if self.halt != "fallen":
-            self.fall_t = time.monotonic()
-            self.halt_episode("fallen", "falls", why)
-
-    def on_button(self, value):
+    # ------------------------------------------------------------ sensing
+    def poll_naoqi(self, now):
+        v = self.robot.poll()
+        fall = v.get(naoqi.FALL_KEY)
+        fallen = bool(fall) and fall != self.prev_fall and self.prev_fall is not None
+        self.prev_fall = fall
+        if fallen and self.halt != "fallen":
+            self.halt_episode("fallen", "falls", "robotHasFallen")
         try:
-            down = float(value) > 0.5
+            chest = float(v.get(naoqi.CHEST_KEY) or 0.0)
         except (TypeError, ValueError):
-            return
-        if down and self.halt is None:
-            self.halt_episode("button", "button_presses", self.a.episode_button)
-        elif not down and self.halt == "button":
+            chest = 0.0
+        if chest > 0.5 >= self.prev_chest and self.halt is None:
+            self.halt_episode("chest", "chest_presses", "chest button")
+        if self.halt == "chest" and chest <= 0.5:
             self.halt = None
-            self.new_episode(self.robot.read_key(naoqi.START_KEY), ended=False)
+            self.new_episode(v.get(naoqi.START_KEY), ended=False)
+        self.prev_chest = chest
+        if self.halt == "fallen":
+            self.recover()
+            return
+        sv = v.get(naoqi.START_KEY)
+        sp = naoqi.parse_start(sv) if sv is not None else None
+        if sp and self.start and sp[0] != self.start[0]:
+            self.stop_walk("a new episode was placed")
+            self.new_episode(sv, ended=self.sent_in_episode > 0)
+        if self.a.ball_source == "naoqi":
+            ball = naoqi.parse_ball(v.get(naoqi.BALL_KEY))
+            if ball and ball[0] != self.ball_stamp:
+                self.ball_stamp = ball[0]
+                rel = geometry.ball_on_ground(ball[1], ball[2], ball[3], self.a.ball_radius)
+                if rel is not None:
+                    self.see_ball((1000.0 * rel[0], 1000.0 * rel[1]), "robot", now)
+
+    def see_ball(self, p, frame, now):
+        pose = self.pose()
+        self.ball = (geometry.transform_point(pose, p) if frame == "robot" else p, now)
+        self.fresh_ball = True
 
     def recover(self):
-        """After a fall, once it has settled: get up (goToPosture from lying is NAO's
-        stand-up), then a new episode from where the robot stands."""
-        if time.monotonic() - self.fall_t < self.a.fall_settle:
-            return
-        if not self.robot.awake_and_standing():
-            self.robot.wake_and_stand(self.a.posture_speed)
-            self.c["wake_ups"] += 1
+        """After a fall: get up (goToPosture from lying is NAO's stand-up), then a new
+        episode from the start pose."""
+        self.robot.wake_and_stand(self.a.posture_speed)
         if self.robot.posture_family() == "Standing":
             log("standing again after the fall")
             self.halt = None
-            self.new_episode(self.robot.read_key(naoqi.START_KEY), ended=False, here=True)
+            self.prev_fall = self.robot.poll().get(naoqi.FALL_KEY)
+            self.new_episode(self.robot.poll().get(naoqi.START_KEY), ended=False)
 
     def on_ball_msg(self, payload, now):
         try:
@@ -264,21 +238,20 @@ class Agent:
             self.c["ball_msgs_bad"] += 1
             return
         if self.robot is not None and self.halt is None:
-            self.eyes.see((x, y), frame, now)
+            self.see_ball((x, y), frame, now)
 
     # ------------------------------------------------------------ the state
     def publish(self, done=False):
         if self.robot is None:
             return
         now = mono_us()
-        pose = self.pose(self.robot.odometry())
-        self.eyes.place(pose)
-        seen = self.eyes.seen(now)
+        pose = self.pose()
+        seen = self.ball is not None and now - self.ball[1] <= self.a.ball_max_age * 1e6
         rho = gamma = phi = psi = 0.0
         age = 0
         if seen:
-            rho, gamma, phi, psi = geometry.observation(pose, seen[0], self.a.target)
-            age = min(seen[1], INT32_MAX)
+            rho, gamma, phi, psi = geometry.observation(pose, self.ball[0], self.a.target)
+            age = min(now - self.ball[1], INT32_MAX)
         vel = self.robot.velocity()
         self.seq += 1
         m = robot_state_t()
@@ -294,8 +267,6 @@ class Agent:
         self.link.publish(m)
         self.c["states"] += 1
         self.sent_in_episode += 1
-        if self.a.ball_source == "naoqi":
-            self.eyes.search_if_lost(self.robot, now)
 
     # ------------------------------------------------------------ the loop
     def handle(self, item):
@@ -317,19 +288,10 @@ class Agent:
         elif kind == "bridge_gone":
             self.bridges = max(0, self.bridges - 1)
             self.bridge_up = self.bridges > 0
-            self.gate.on_bridge_gone()
             self.c["bridge_gone"] += 1
             log("a bridge's token went away" + ("" if self.bridge_up else "; none is left"))
         elif kind == "ball":
             self.on_ball_msg(payload, rx)
-        elif self.robot is None:
-            return  # a NAOqi event of a connection already lost
-        elif kind in ("falling", "fallen"):
-            self.on_fall(naoqi.FALLING_EVENT if kind == "falling" else naoqi.FALLEN_EVENT)
-        elif kind == "button":
-            self.on_button(payload)
-        elif kind == "ball_event" and self.halt is None:
-            self.eyes.on_detection(self.robot, payload, rx)
 
     def drain(self):
         while True:
@@ -340,9 +302,9 @@ class Agent:
             self.handle(item)
 
     def wait(self, until):
-        """Sleeps until monotonic `until`, but a command or an event that comes meanwhile
-        is acted on at once: the walk answers the bridge, a fall or the button within a qi
-        call, not a poll period, later."""
+        """Sleeps until monotonic `until`, but a command (or any link event) that comes
+        meanwhile is acted on at once: the walk answers the bridge within a qi call, not a
+        poll period, later."""
         while True:
             left = until - time.monotonic()
             if left <= 0.0:
@@ -351,43 +313,27 @@ class Agent:
                 item = self.link.inbox.get(timeout=left)
             except queue.Empty:
                 return
-            try:
-                self.handle(item)
-                self.drain()
-                if self.robot is not None:
+            self.handle(item)
+            self.drain()
+            if self.robot is not None:
+                try:
                     self.apply(mono_us())
-            except naoqi.NaoqiLost as e:
-                self.lost(e)
+                except naoqi.NaoqiLost as e:
+                    self.lost(e)
 
     def tick(self):
+        self.drain()
         if self.robot is None:
-            self.drain()
             self.connect()
             return
         try:
-            self.drain()
             now = mono_us()
-            if self.halt == "fallen":
-                self.recover()
+            self.poll_naoqi(now)
             self.apply(now)
             if self.halt is None:
                 self.control_step(now)
         except naoqi.NaoqiLost as e:
             self.lost(e)
-
-    def period_checks(self):
-        """Once a period: the posture (a fall NAOqi raised no event for), and a new
-        placement written to NaoDrl/StartPose."""
-        family = self.robot.posture_family()
-        if family != "Standing":
-            self.on_fall(f"posture family {family}")
-            return False
-        sv = self.robot.read_key(naoqi.START_KEY)
-        sp = naoqi.parse_start(sv)
-        if sp and self.start and sp[0] != self.start[0]:
-            self.stop_walk("a new episode was placed")
-            self.new_episode(sv, ended=self.sent_in_episode > 0)
-        return True
 
     def control_step(self, now):
         """One state per period on a fixed schedule (`next_step` += period), each sent at
@@ -397,11 +343,10 @@ class Agent:
         if self.next_step == 0 or now > self.next_step + 2 * period:
             self.next_step = now
         opened = now >= self.next_step - period // 2
-        if opened and (self.eyes.fresh or now >= self.next_step + period // 2):
+        if opened and (self.fresh_ball or now >= self.next_step + period // 2):
             self.next_step += period
-            self.eyes.fresh = False
-            if self.period_checks():
-                self.publish()
+            self.fresh_ball = False
+            self.publish()
         else:
             # The slot is open, waiting for the next image: look again soon.
             self.due = opened
@@ -415,17 +360,12 @@ class Agent:
             self.wait(t0 + (self.a.poll / 5 if self.due else self.a.poll))
 
     def shutdown(self):
-        """stopMove, rest() and Autonomous Life as it was, whatever state NAOqi is in:
-        errors are logged, not raised."""
+        """stopMove and rest(), whatever state NAOqi is in: errors are logged, not raised."""
         if self.robot is None:
             return
-        restore = None
-        if self.life_before is not None and self.robot.life is not None:
-            restore = lambda: self.robot.set_life(self.life_before)  # noqa: E731
         for what, fn in (("stopMove", self.robot.stop_move),
                          ("unsubscribe", lambda: self.robot.stop_ball_detection(WHO)),
-                         ("rest", None if self.a.no_rest else self.robot.rest),
-                         ("ALAutonomousLife.setState", restore)):
+                         ("rest", None if self.a.no_rest else self.robot.rest)):
             if fn is None:
                 continue
             try:
@@ -436,8 +376,7 @@ class Agent:
 
     def stats(self):
         return {"robot": self.a.robot, "session": self.session, "episode": self.episode,
-                "seq": self.seq, "counters": self.c, "gate": self.gate.stats,
-                "head_moves": self.eyes.head_moves, "life_before": self.life_before}
+                "seq": self.seq, "counters": self.c, "gate": self.gate.stats}
 
 
 def main(argv=None):

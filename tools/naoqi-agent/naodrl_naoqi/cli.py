@@ -8,7 +8,6 @@ import re
 import sys
 
 from . import speeds
-from .naoqi import BUTTONS
 
 
 def triple(text):
@@ -92,11 +91,6 @@ def parser():
     a("--start-pose", type=triple, default=(-1500.0, 0.0, 0.0), metavar="X,Y,TH",
       help="where the robot stands at each episode's start, field frame (mm, mm, deg); "
            "ALMemory NaoDrl/StartPose [n, x, y, th], when written, overrides it")
-    a("--episode-button", choices=sorted(BUTTONS), default="front-head",
-      help="touch: the episode ends and the walk stops; release: the next one starts "
-           "(never the chest button: on NAO 2.x it speaks, toggles Autonomous Life, shuts down)")
-    a("--fall-settle", type=positive, default=1.0,
-      help="after a fall starts, wait this long before standing up, s")
     a("--target", type=pair, default=(4500.0, 0.0), metavar="X,Y",
       help="the target in the field frame, mm (kicking: the opponent goal's centre)")
     a("--ball-source", choices=("naoqi", "zenoh"), default="naoqi",
@@ -107,8 +101,7 @@ def parser():
     a("--period", type=positive, default=0.2, help="control period, s")
     a("--timeout", type=positive, default=0.5,
       help="stop when no valid command came for this long, s (robot-sim's --timeout)")
-    a("--poll", type=positive, default=0.01,
-      help="loop period (gate expiry; events wake the loop at once), s")
+    a("--poll", type=positive, default=0.01, help="loop period, s")
     a("--max-speed", type=triple, default=None, metavar="VX,VY,VTH",
       help="speeds at moveToward 1.0 (mm/s, mm/s, deg/s) instead of getMoveConfig('Max')")
     a("--step-period", type=positive, default=speeds.STEP_PERIOD_S,
@@ -116,8 +109,6 @@ def parser():
     a("--posture-speed", type=positive, default=0.5, help="goToPosture's speed fraction")
     a("--reconnect-max", type=positive, default=2.0, help="longest reconnect back-off, s")
     a("--no-rest", action="store_true", help="do not call rest() on exit")
-    a("--keep-life", action="store_true",
-      help="leave ALAutonomousLife as it is (by default: disabled at start, restored at exit)")
     a("--endpoint", default=None, help="zenoh loopback meeting endpoint (tcp/127.0.0.1:7447)")
     a("--zenoh-config", default=None, help="zenoh JSON5 configuration file")
     a("--duration", type=positive, default=None, help="stop after this many seconds")

@@ -3,14 +3,9 @@ rewritten in Python, rule for rule, so that this agent admits and expires comman
 `naodrl robot-sim` does.
 
 - Order is kept within one bridge session (a random id new at each bridge start, its seq
-  again at 1); the sessions a new one replaced are remembered (16 of them) so that their
-  stragglers cannot take over again.
-- A newcomer never displaces a live session (one stray command of a test publisher or an
-  old bridge would otherwise walk the robot and lock the real bridge out): a new session is
-  let in only when there is none, when the current one's last command has lapsed, or when a
-  bridge's liveliness token went away since it was let in (`on_bridge_gone`; the token
-  carries no session id, so any leaving counts). The token coming back forgets the current
-  session's sequence numbers only (`on_bridge_appeared`).
+  again at 1): a new session is let in at its first command, the sessions it replaced are
+  remembered (16 of them) so that their stragglers cannot take over again; the bridge's
+  liveliness token coming back forgets the current order (`on_bridge_appeared`).
 - Time is this process's monotonic clock at receipt (us). A command lives for
   `ttl_ms * 1000 - max(age_us, 0)` us after its receipt (never negative; 0: refused on
   arrival), and with no accepted command for `timeout_s` the gate says stop.
@@ -29,16 +24,6 @@ class PeerOrder:
     def __init__(self):
         self.current = None
         self.retired = deque(maxlen=RETIRED)
-
-    def is_newcomer(self, session):
-        """Whether `session` would open a new session: neither the current one nor one left."""
-        return (self.current is not None and self.current[0] != session
-                and session not in self.retired)
-
-    def rewind(self):
-        """Keeps the current session, forgets its sequence number (link's `rewind`)."""
-        if self.current is not None:
-            self.current = (self.current[0], -(2**63))
 
     def check(self, session, seq):
         """One of 'next', 'new', 'restart', 'duplicate', 'out_of_order', 'stale_session'."""
@@ -59,6 +44,12 @@ class PeerOrder:
         self.current = (session, seq)
         return "restart"
 
+    def forget(self):
+        """The sender's liveliness token came back: its next message starts afresh."""
+        had = self.current is not None
+        self.current = None
+        return had
+
 
 def live_for_us(cmd):
     """How long a command stays live after its receipt, us (link's `live_for_us`)."""
@@ -71,18 +62,13 @@ class CommandGate:
     def __init__(self, timeout_s):
         self.timeout_us = int(round(timeout_s * 1e6))
         self.order = PeerOrder()
-        self.last = None  # (cmd, receipt us) to walk by; forget_command clears it
-        self.held_until = None  # when the current session's last command lapses, us
-        self.token_gone = False  # a bridge's token went away since the current session came
+        self.last = None  # (cmd, receipt us)
         self.stats = {k: 0 for k in ("accepted", "malformed", "non_finite", "stale_seq",
-                                     "stale_session", "newcomers_refused", "bridge_restarts",
+                                     "stale_session", "bridge_restarts",
                                      "expired_on_arrival")}
 
     def on_bridge_appeared(self):
-        self.order.rewind()
-
-    def on_bridge_gone(self):
-        self.token_gone = True
+        self.order.forget()
 
     def on_malformed(self):
         self.stats["malformed"] += 1
@@ -95,9 +81,6 @@ class CommandGate:
         if live_for_us(cmd) == 0:
             self.stats["expired_on_arrival"] += 1
             return False
-        if self.order.is_newcomer(cmd.session) and self.current_holds(now_us):
-            self.stats["newcomers_refused"] += 1
-            return False
         verdict = self.order.check(cmd.session, cmd.seq)
         if verdict in ("duplicate", "out_of_order"):
             self.stats["stale_seq"] += 1
@@ -107,17 +90,9 @@ class CommandGate:
             return False
         if verdict == "restart":
             self.stats["bridge_restarts"] += 1
-        if verdict in ("new", "restart"):
-            self.token_gone = False
         self.stats["accepted"] += 1
         self.last = (cmd, now_us)
-        self.held_until = now_us + min(live_for_us(cmd), self.timeout_us)
         return True
-
-    def current_holds(self, now_us):
-        """Whether the current session still holds the robot: its last command (walked or
-        not) is live and no bridge token went away since it was let in."""
-        return not self.token_gone and self.held_until is not None and now_us <= self.held_until
 
     def state(self, now_us):
         """'idle', 'active', 'expired' or 'timed_out' (link's `GateState`)."""

@@ -1,21 +1,22 @@
 """A NAOqi stand-in for tests: a robot emulator at the NAOqi level, on loopback, through
 the same libqi as the agent (`qi.Session().listenStandalone`).
 
-It registers ALMotion, ALMemory, ALRobotPosture, ALAutonomousLife, ALVideoDevice and
-ALRedBallDetection
-with the methods the agent calls, as strict as NAOqi's documentation (standin_world.py says
-what each follows): unknown ALMemory keys raise "Data not found", events come through
-`ALMemory.subscriber(key).signal`, moveToward without a config walks the Default gait, and
-arguments are type-checked here, because libqi-python 3.1.5 does not enforce `qi.bind`'s
-types (a Python service would otherwise accept calls the real one refuses).
-
-Every period (0.2 s divided by `--speed`, a sped-up clock: the plant still steps 0.2 s of
-its time) the walk is executed by NaoPlant.fmu (plant.py). The odometry starts at an
-arbitrary pose and does not see the robot being carried: `--reset-delay` periods after an
-episode ends the plant places robot and ball anew (the operator's reset) and, unless
-`--start-key never`, `NaoDrl/StartPose` says where ([n, x mm, y mm, theta deg]). Tests cause
-falls and button presses through a separate `NaodrlStandIn` service the agent never calls;
-it also reports every call, event and executed speed.
+It registers ALMotion, ALMemory, ALRobotPosture and ALRedBallDetection with the methods the
+agent calls, and moves the body and the ball by NaoPlant.fmu (plant.py): every period
+(0.2 s divided by `--speed`, a sped-up clock: the plant still steps 0.2 s of its time) the
+walk command from moveToward (denormalised by this robot's own maxima, the speeds.py
+table) is executed by the plant. What the agent sees is only what a NAO would show:
+- getRobotPosition(True): odometry, which starts at an arbitrary pose and does not see the
+  robot being carried: `--reset-delay` periods after an episode ends (robot still, ball
+  at rest where the plant left it) the plant places robot and ball anew (the operator's
+  reset), the odometry stays continuous, and `NaoDrl/StartPose` in ALMemory says where the
+  robot was put ([n, x mm, y mm, theta deg]);
+- redBallDetected: the ball's angular position and size in a camera whose pose in
+  FRAME_ROBOT (the head tracking the ball, within NAO's head-yaw range) is carried in the
+  event, as NAOqi's is, written once per period while the ball is in the field of view;
+- robotHasFallen, the chest button's sensor and getPostureFamily for falls and presses,
+  which tests cause through a separate `NaodrlStandIn` service (fall, press_chest) that
+  the agent never calls. It also keeps the time of every motion call, for the timings.
 """
 
 import json
@@ -27,35 +28,140 @@ import time
 
 import qi
 
-from . import head
+from . import geometry, speeds
 from .cli import exit_without_finalising, module_parser, triple
-from .standin_world import LIFE_STATES, MOVE_CONFIGS, PARAMS, World, gait
+from .plant import Plant
 
-FRAME_ROBOT = 2
-CAMERAS = ("CameraTop", "CameraBottom")
+CAMERA_HEIGHT_M = 0.459  # NAO's top camera when standing in StandInit
+HEAD_YAW_MAX = math.radians(119.5)
+HFOV, VFOV = math.radians(60.97), math.radians(47.64)
+PITCH_RANGE = (math.radians(-20.0), math.radians(70.0))
 
 
 def log(msg):
     print(f"naodrl-naoqi-standin: {msg}", file=sys.stderr, flush=True)
 
 
-def number(name, v):
-    """A finite number, as the real service's float parameter demands."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise TypeError(f"{name} must be a finite float, got {v!r}")
-    return float(v)
+class World:
+    """The emulated robot, shared by the services (calls from libqi's threads) and the
+    physics thread: every access under one lock."""
 
+    def __init__(self, args):
+        self.lock = threading.Lock()
+        self.a = args
+        self.plant = Plant(args.fmu, args.seed)
+        self.vmax = speeds.max_speeds(speeds.DEFAULT_MAX)
+        self.cmd = (0.0, 0.0, 0.0)  # normalised
+        self.awake = False
+        self.fallen = False
+        self.chest = 0.0
+        self.memory = {"robotHasFallen": 0.0,
+                       "Device/SubDeviceList/ChestBoard/Button/Sensor/Value": 0.0}
+        self.events = []  # (monotonic s, name, args)
+        self.episodes = []  # (goal, end cause, steps)
+        self.steps = 0
+        self.ep_steps = 0
+        self.n = 1
+        robot, _ = self.plant.world()
+        # Odometry = inverse(offset) o field pose; it starts at an arbitrary pose.
+        self.offset = geometry.compose(self.field(robot), geometry.inverse(args.odom_start))
+        self.vel = (0.0, 0.0, 0.0)
+        self.subscribers = set()
+        self.last_step = time.monotonic()
+        self.hold = 0
+        self.place()
 
-def flag(name, v):
-    if not isinstance(v, bool):
-        raise TypeError(f"{name} must be a bool, got {v!r}")
-    return v
+    @staticmethod
+    def field(robot):
+        return (robot[0] / 1000.0, robot[1] / 1000.0, math.radians(robot[2]))
 
+    def odom(self):
+        robot, _ = self.plant.world()
+        return geometry.compose(geometry.inverse(self.offset), self.field(robot))
 
-def text(name, v):
-    if not isinstance(v, str):
-        raise TypeError(f"{name} must be a string, got {v!r}")
-    return v
+    def place(self):
+        """Writes where the robot stands at an episode's start."""
+        robot, _ = self.plant.world()
+        self.memory["NaoDrl/StartPose"] = [float(self.n), robot[0], robot[1], robot[2]]
+
+    def note(self, name, *args):
+        self.events.append((time.monotonic(), name, list(args)))
+
+    def walk_velocity(self):
+        if not self.awake or self.fallen or self.hold:
+            return (0.0, 0.0, 0.0)
+        return tuple(c * m for c, m in zip(self.cmd, self.vmax))
+
+    def step(self):
+        """One period of the plant. An ended episode stays as it ended (robot still, ball
+        where it stopped) for `--reset-delay` periods, the operator's reaction, then robot
+        and ball are placed for the next one."""
+        self.last_step = time.monotonic()
+        if self.hold > 0:
+            self.hold -= 1
+            if self.hold == 0:
+                self.reset()
+            self.see()
+            return
+        before = self.odom()
+        v = self.walk_velocity()
+        self.plant.step(v)
+        self.steps += 1
+        self.ep_steps += 1
+        after = self.odom()
+        d = geometry.compose(geometry.inverse(before), after)
+        p = self.plant.period
+        self.vel = (d[0] / p, d[1] / p, d[2] / p)
+        if self.plant.done():
+            _, ball = self.plant.world()
+            self.episodes.append((self.plant.goal(), self.plant.end_cause(), self.ep_steps,
+                                  self.plant.reward(), ball[0], ball[1]))
+            self.ep_steps = 0
+            self.vel = (0.0, 0.0, 0.0)
+            self.hold = self.a.reset_delay
+            if self.hold == 0:
+                self.reset()
+        self.see()
+
+    def reset(self):
+        """The plant's next episode; the odometry does not see the robot carried."""
+        odom = self.odom()
+        self.plant.step((0.0, 0.0, 0.0))  # the plant draws the next episode
+        robot, _ = self.plant.world()
+        self.offset = geometry.compose(self.field(robot), geometry.inverse(odom))
+        self.n += 1
+        self.note("reset", self.n)
+        self.place()
+
+    def see(self):
+        """redBallDetected as NAOqi's ALRedBallDetection writes it, if the ball is seen."""
+        robot, ball = self.plant.world()
+        pose = (robot[0], robot[1], math.radians(robot[2]))
+        b = geometry.compose(geometry.inverse(pose), (ball[0], ball[1], 0.0))
+        bx, by = b[0] / 1000.0, b[1] / 1000.0
+        r = self.a.ball_radius
+        yaw = max(-HEAD_YAW_MAX, min(HEAD_YAW_MAX, math.atan2(by, bx)))
+        cam_xy = (0.05 * math.cos(yaw), 0.05 * math.sin(yaw))
+        ground = math.hypot(bx - cam_xy[0], by - cam_xy[1])
+        pitch = math.atan2(CAMERA_HEIGHT_M - r, ground)
+        pitch = max(PITCH_RANGE[0], min(PITCH_RANGE[1], pitch))
+        cam = [cam_xy[0], cam_xy[1], CAMERA_HEIGHT_M, 0.0, pitch, yaw]
+        alpha, beta, dist = geometry.angles_of((bx, by, r), cam)
+        if abs(alpha) > HFOV / 2 or abs(beta) > VFOV / 2 or dist > self.a.max_range:
+            return
+        if not self.awake or self.fallen or not self.subscribers:
+            return
+        size = math.asin(min(1.0, r / max(dist, r)))
+        now = time.time()
+        self.memory["redBallDetected"] = [
+            [int(now), int((now % 1.0) * 1e6)], [alpha, beta, size, size],
+            [0.0] * 6, cam, 0]
+
+    def stats(self):
+        goals = sum(1 for e in self.episodes if e[0])
+        return {"episodes": len(self.episodes), "goals": goals, "steps": self.steps,
+                "episode_log": self.episodes, "events": self.events,
+                "walking": self.walk_velocity() != (0.0, 0.0, 0.0), "cmd": self.cmd}
 
 
 class Service:
@@ -64,262 +170,131 @@ class Service:
     def __init__(self, w):
         self.w = w
 
-    def enter(self, what):
-        self.w.lock.acquire()
-        try:
-            self.w.called(what)
-        except BaseException:
-            self.w.lock.release()
-            raise
-
-
-class Locked:
-    """`with Locked(service, "ALMotion.x"):` the world's lock, the call counted."""
-
-    def __init__(self, service, what):
-        self.s, self.what = service, what
-
-    def __enter__(self):
-        self.s.enter(self.what)
-        return self.s.w
-
-    def __exit__(self, *exc):
-        self.s.w.lock.release()
-        return False
-
 
 class ALMotion(Service):
-    def _move(self, x, y, theta, config):
-        v = tuple(number("moveToward", c) for c in (x, y, theta))
-        if not all(-1.0 <= c <= 1.0 for c in v):
-            raise RuntimeError(f"ALMotion.moveToward: arguments must be in [-1, 1], got {v}")
-        with Locked(self, "ALMotion.moveToward") as w:
-            eff = gait(config)
+    @qi.bind(qi.Void, [qi.Float, qi.Float, qi.Float])
+    def moveToward(self, x, y, theta):
+        with self.w.lock:
+            v = (x, y, theta)
+            if not all(math.isfinite(c) and -1.0 <= c <= 1.0 for c in v):
+                raise RuntimeError(f"ALMotion.moveToward: arguments must be in [-1, 1], got {v}")
             # The 4th argument noted: how long after the last period's step it came, s.
-            w.note("moveToward", *v, time.monotonic() - w.last_step, config is not None)
-            if w.awake and not w.fall_stage:
-                w.cmd, w.gait = v, eff
-
-    @qi.bind(qi.Void, [qi.Float, qi.Float, qi.Float], methodName="moveToward")
-    def move_toward_default(self, x, y, theta):
-        self._move(x, y, theta, None)
-
-    @qi.bind(qi.Void, [qi.Float, qi.Float, qi.Float, qi.Dynamic], methodName="moveToward")
-    def move_toward_config(self, x, y, theta, config):
-        self._move(x, y, theta, config)
+            self.w.note("moveToward", *v, time.monotonic() - self.w.last_step)
+            if self.w.awake and not self.w.fallen:
+                self.w.cmd = v
 
     @qi.bind(qi.Void)
     def stopMove(self):
-        with Locked(self, "ALMotion.stopMove") as w:
-            w.note("stopMove")
-            w.cmd = (0.0, 0.0, 0.0)
+        with self.w.lock:
+            self.w.note("stopMove")
+            self.w.cmd = (0.0, 0.0, 0.0)
 
     @qi.bind(qi.Void)
     def wakeUp(self):
-        with Locked(self, "ALMotion.wakeUp") as w:
-            w.note("wakeUp")
-            w.awake = True
+        with self.w.lock:
+            self.w.note("wakeUp")
+            self.w.awake = True
 
     @qi.bind(qi.Void)
     def rest(self):
-        with Locked(self, "ALMotion.rest") as w:
-            w.note("rest")
-            w.awake = False
-            w.cmd = (0.0, 0.0, 0.0)
-            if not w.fall_stage:
-                w.family = "Crouching"
+        with self.w.lock:
+            self.w.note("rest")
+            self.w.awake = False
+            self.w.cmd = (0.0, 0.0, 0.0)
 
     @qi.bind(qi.Bool)
     def robotIsWakeUp(self):
-        with Locked(self, "ALMotion.robotIsWakeUp") as w:
-            return w.awake
+        with self.w.lock:
+            return self.w.awake
 
     @qi.bind(qi.Dynamic, [qi.String])
     def getMoveConfig(self, which):
-        if which not in MOVE_CONFIGS:
+        if which not in ("Max", "Min", "Default"):
             raise RuntimeError(f"ALMotion.getMoveConfig: unknown config {which!r}")
-        with Locked(self, "ALMotion.getMoveConfig"):
-            return [[k, v] for k, v in zip(PARAMS, MOVE_CONFIGS[which])]
+        return [[k, v] for k, v in speeds.DEFAULT_MAX.items()]
 
     @qi.bind(qi.List(qi.Float), [qi.Bool])
     def getRobotPosition(self, use_sensors):
-        flag("useSensors", use_sensors)
-        with Locked(self, "ALMotion.getRobotPosition") as w:
-            return list(w.odom())
+        with self.w.lock:
+            return list(self.w.odom())
 
     @qi.bind(qi.List(qi.Float))
     def getRobotVelocity(self):
-        with Locked(self, "ALMotion.getRobotVelocity") as w:
-            return list(w.vel)
-
-    @qi.bind(qi.List(qi.Float), [qi.String, qi.Int32, qi.Bool])
-    def getPosition(self, name, frame, use_sensors):
-        text("name", name)
-        flag("useSensorValues", use_sensors)
-        if name not in CAMERAS or frame != FRAME_ROBOT:
-            raise RuntimeError(f"ALMotion.getPosition: the stand-in knows {CAMERAS} in "
-                               f"FRAME_ROBOT ({FRAME_ROBOT}), got {name!r}, {frame!r}")
-        with Locked(self, "ALMotion.getPosition") as w:
-            return w.camera(CAMERAS.index(name))
-
-    @qi.bind(qi.List(qi.Float), [qi.Dynamic, qi.Bool])
-    def getAngles(self, names, use_sensors):
-        flag("useSensors", use_sensors)
-        if names != ["HeadYaw", "HeadPitch"]:
-            raise RuntimeError(f"ALMotion.getAngles: the stand-in has the head only, {names!r}")
-        with Locked(self, "ALMotion.getAngles") as w:
-            return list(w.head)
-
-    @qi.bind(qi.Void, [qi.Dynamic, qi.Dynamic, qi.Float])
-    def setAngles(self, names, angles, fraction):
-        if names != ["HeadYaw", "HeadPitch"] or not isinstance(angles, list) \
-                or len(angles) != 2:
-            raise RuntimeError(f"ALMotion.setAngles: head joints only, got {names!r}, {angles!r}")
-        yaw, pitch = (number("angle", a) for a in angles)
-        fraction = number("fractionMaxSpeed", fraction)
-        if not 0.0 < fraction <= 1.0:
-            raise RuntimeError(f"ALMotion.setAngles: fractionMaxSpeed {fraction} not in (0, 1]")
-        with Locked(self, "ALMotion.setAngles") as w:
-            w.set_head(yaw, pitch, fraction)
-
-
-class Subscriber:
-    """What ALMemory.subscriber returns: an object whose `signal` fires with each event."""
-
-    def __init__(self):
-        self.signal = qi.Signal("(m)")
+        with self.w.lock:
+            return list(self.w.vel)
 
 
 class ALMemory(Service):
     @qi.bind(qi.Dynamic, [qi.String])
     def getData(self, key):
-        text("key", key)
-        with Locked(self, "ALMemory.getData") as w:
-            if key not in w.memory:
-                raise RuntimeError(f"ALMemory::getData: Data not found: {key!r}")
-            return w.memory[key]
+        with self.w.lock:
+            if key not in self.w.memory:
+                raise RuntimeError(f"ALMemory.getData: key {key!r} not found")
+            return self.w.memory[key]
 
     @qi.bind(qi.Dynamic, [qi.List(qi.String)])
     def getListData(self, keys):
-        with Locked(self, "ALMemory.getListData") as w:
-            for k in keys:
-                if k not in w.memory:
-                    raise RuntimeError(f"ALMemory::getListData: Data not found: {k!r}")
-            return [w.memory[k] for k in keys]
+        with self.w.lock:
+            return [self.w.memory.get(k) for k in keys]
 
     @qi.bind(qi.Void, [qi.String, qi.Dynamic])
     def insertData(self, key, value):
-        text("key", key)
-        with Locked(self, "ALMemory.insertData") as w:
-            w.memory[key] = value
-
-    @qi.bind(qi.Void, [qi.String, qi.Dynamic])
-    def raiseEvent(self, key, value):
-        text("key", key)
-        with Locked(self, "ALMemory.raiseEvent") as w:
-            w.raise_event(key, value)
-
-    @qi.bind(qi.Object, [qi.String])
-    def subscriber(self, key):
-        text("key", key)
-        with Locked(self, "ALMemory.subscriber") as w:
-            sub = Subscriber()
-            w.subscribers.setdefault(key, []).append(sub)
-            return sub
+        with self.w.lock:
+            self.w.memory[key] = value
 
 
 class ALRobotPosture(Service):
     @qi.bind(qi.Bool, [qi.String, qi.Float])
     def goToPosture(self, name, speed):
-        text("postureName", name)
-        number("maxSpeedFraction", speed)
-        with Locked(self, "ALRobotPosture.goToPosture") as w:
-            w.note("goToPosture", name)
-            if name != "StandInit" or not w.awake:
+        with self.w.lock:
+            self.w.note("goToPosture", name)
+            if name != "StandInit" or not self.w.awake:
                 return False
-            w.stand_up()
+            self.w.fallen = False
+            self.w.memory["robotHasFallen"] = 0.0
             return True
 
     @qi.bind(qi.String)
     def getPostureFamily(self):
-        with Locked(self, "ALRobotPosture.getPostureFamily") as w:
-            return w.family
-
-
-class ALAutonomousLife(Service):
-    @qi.bind(qi.String)
-    def getState(self):
-        with Locked(self, "ALAutonomousLife.getState") as w:
-            return w.life
-
-    @qi.bind(qi.Void, [qi.String])
-    def setState(self, state):
-        text("state", state)
-        if state not in LIFE_STATES or state == "interactive":
-            raise RuntimeError(f"ALAutonomousLife.setState: cannot set {state!r} by hand")
-        with Locked(self, "ALAutonomousLife.setState") as w:
-            w.note("setLifeState", state)
-            w.life = state
-
-
-class ALVideoDevice(Service):
-    @qi.bind(qi.Bool, [qi.Int32])
-    def setActiveCamera(self, cid):
-        if isinstance(cid, bool) or cid not in (0, 1):
-            raise RuntimeError(f"ALVideoDevice.setActiveCamera: no camera {cid!r}")
-        with Locked(self, "ALVideoDevice.setActiveCamera") as w:
-            w.note("setActiveCamera", cid)
-            w.active_camera = cid
-            return True
-
-    @qi.bind(qi.Int32)
-    def getActiveCamera(self):
-        with Locked(self, "ALVideoDevice.getActiveCamera") as w:
-            return w.active_camera
+        with self.w.lock:
+            return "LyingBack" if self.w.fallen else "Standing"
 
 
 class ALRedBallDetection(Service):
     @qi.bind(qi.Void, [qi.String, qi.Int32, qi.Float])
     def subscribe(self, name, period, precision):
-        text("name", name)
-        with Locked(self, "ALRedBallDetection.subscribe") as w:
-            w.redball.add(name)
+        with self.w.lock:
+            self.w.subscribers.add(name)
 
     @qi.bind(qi.Void, [qi.String])
     def unsubscribe(self, name):
-        with Locked(self, "ALRedBallDetection.unsubscribe") as w:
-            w.redball.discard(name)
+        with self.w.lock:
+            self.w.subscribers.discard(name)
 
 
 class NaodrlStandIn(Service):
-    """The test's handle: what happens to the robot from outside, and what it saw. Its
-    calls are not counted among the robot's."""
+    """The test's handle: what happens to the robot from outside, and what it saw."""
 
-    @qi.bind(qi.Float, [qi.Bool])
-    def fall(self, quiet):
-        """A fall; `quiet`: without the fall manager's events (only the posture shows it)."""
+    @qi.bind(qi.Float)
+    def fall(self):
         with self.w.lock:
-            self.w.fall(bool(quiet))
-            return time.monotonic()
-
-    @qi.bind(qi.Float, [qi.String, qi.Bool])
-    def touch(self, event, down):
-        """A head tactile sensor or a foot bumper: its ALMemory event, 1.0 or 0.0."""
-        with self.w.lock:
-            self.w.note("touch", event, bool(down))
-            self.w.raise_event(event, 1.0 if down else 0.0)
+            self.w.fallen = True
+            self.w.cmd = (0.0, 0.0, 0.0)
+            self.w.memory["robotHasFallen"] = 1.0
+            self.w.note("fall")
             return time.monotonic()
 
     @qi.bind(qi.Float, [qi.Bool])
     def press_chest(self, down):
         with self.w.lock:
-            now = time.monotonic()
-            self.w.press_chest(bool(down), now)
-            return now
+            self.w.memory["Device/SubDeviceList/ChestBoard/Button/Sensor/Value"] = \
+                1.0 if down else 0.0
+            self.w.note("chest", bool(down))
+            return time.monotonic()
 
     @qi.bind(qi.String)
     def report(self):
-        """The episodes, calls and events as JSON (not `stats`: every qi object has one)."""
+        """The episodes and motion calls as JSON (not `stats`: every qi object has one)."""
         with self.w.lock:
             return json.dumps(self.w.stats())
 
@@ -337,9 +312,6 @@ def parser():
       help="periods an ended episode stays as it ended before the next is placed")
     a("--odom-start", type=triple, default=(0.3, -0.2, 0.4), metavar="X,Y,TH",
       help="the odometry at boot, x m, y m, theta rad")
-    a("--start-key", choices=("always", "never"), default="always",
-      help="always: NaoDrl/StartPose written at boot and at each placement; never: no one "
-           "writes it (a robot as it comes)")
     a("--stats", default=None, help="write the episodes and motion calls as JSON on exit")
     return p
 
@@ -348,13 +320,11 @@ def main(argv=None):
     args = parser().parse_args(argv)
     if not (math.isfinite(args.speed) and args.speed > 0):
         parser().error("--speed must be positive")
-    world = World(args, threading.Lock())
+    world = World(args)
     session = qi.Session()
     session.listenStandalone(args.listen)
     for name, cls in (("ALMotion", ALMotion), ("ALMemory", ALMemory),
                       ("ALRobotPosture", ALRobotPosture),
-                      ("ALAutonomousLife", ALAutonomousLife),
-                      ("ALVideoDevice", ALVideoDevice),
                       ("ALRedBallDetection", ALRedBallDetection),
                       ("NaodrlStandIn", NaodrlStandIn)):
         session.registerService(name, cls(world))
@@ -362,8 +332,7 @@ def main(argv=None):
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     period = 0.2 / args.speed
-    log(f"listening on {args.listen}, plant seed {args.seed}, a period every {period:.3f} s, "
-        f"head limits +-{head.HEAD_YAW_MAX:.4f} rad yaw")
+    log(f"listening on {args.listen}, plant seed {args.seed}, a period every {period:.3f} s")
     nxt = time.monotonic() + period
     while not stop.is_set():
         stop.wait(max(0.0, nxt - time.monotonic()))

@@ -100,11 +100,6 @@ impl Emulator {
         self.gate.on_bridge_appeared();
     }
 
-    /// A bridge's liveliness token went away: a new bridge session is let in at once.
-    pub fn on_bridge_gone(&mut self) {
-        self.gate.on_bridge_gone();
-    }
-
     /// This robot's session id.
     pub fn session(&self) -> i64 {
         self.session
@@ -228,8 +223,6 @@ enum Inbound {
     Command(Vec<u8>),
     /// The bridge's liveliness token appeared.
     BridgeUp,
-    /// A bridge's liveliness token went away.
-    BridgeGone,
 }
 
 fn plant_for(task: &str, seed: u64) -> anyhow::Result<Plant> {
@@ -321,11 +314,9 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
         .liveliness()
         .declare_subscriber(bridge_key.clone())
         .callback(move |sample| {
-            let _ = tx.send(if sample.kind() == SampleKind::Put {
-                Inbound::BridgeUp
-            } else {
-                Inbound::BridgeGone
-            });
+            if sample.kind() == SampleKind::Put {
+                let _ = tx.send(Inbound::BridgeUp);
+            }
         })
         .wait()
         .map_err(|e| anyhow::anyhow!("declare liveliness subscriber {bridge_key}: {e}"))?;
@@ -368,7 +359,6 @@ pub fn robot_sim(args: &RobotSimArgs) -> anyhow::Result<()> {
                 match msg {
                     Inbound::Command(bytes) => inbound.push(bytes, mono_us()),
                     Inbound::BridgeUp => emu.on_bridge_appeared(),
-                    Inbound::BridgeGone => emu.on_bridge_gone(),
                 }
             }
         }
