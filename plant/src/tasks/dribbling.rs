@@ -269,23 +269,40 @@ impl Dribbling {
         );
         s.forward_speed = w.walk.velocity[0];
         s.fault = p.fault(&exact);
-        s.end = if w.ball.pos.x >= w.target.x {
+        p.end_step(&mut s, &w.ball.pos, &w.robot(), &w.target, w.time, field);
+        s
+    }
+}
+
+impl DribblingParams {
+    /// Ends the step `s` as the task's ends say (the ball past the target line, the ball or
+    /// the robot off the field, the timeout), with its truncation and the failure penalty:
+    /// the 2D walk and `nao-3d` end a dribble by this one rule.
+    pub(crate) fn end_step(
+        &self,
+        s: &mut TaskStep,
+        ball: &Point2<f64>,
+        robot: &Point2<f64>,
+        target: &Point2<f64>,
+        time: f64,
+        field: &FieldParams,
+    ) {
+        s.end = if ball.x >= target.x {
             Some(EndCause::TargetReached)
-        } else if !field.contains(&w.ball.pos) {
+        } else if !field.contains(ball) {
             Some(EndCause::BallOut)
-        } else if !field.contains(&w.robot()) {
+        } else if !field.contains(robot) {
             Some(EndCause::RobotOut)
-        } else if w.time >= p.soccer.max_time - 1e-9 {
+        } else if time >= self.soccer.max_time - 1e-9 {
             Some(EndCause::Timeout)
         } else {
             None
         };
         if let Some(end) = s.end {
-            s.truncated = p.truncates(end);
+            s.truncated = self.truncates(end);
             if !s.truncated && matches!(end, EndCause::BallOut | EndCause::RobotOut) {
-                s.rewards = s.rewards.map(|r| r - p.failure_penalty);
+                s.rewards = s.rewards.map(|r| r - self.failure_penalty);
             }
         }
-        s
     }
 }

@@ -214,24 +214,14 @@ impl Dribbling3d {
         let mut s = TaskStep::new(w.perceived().to_array(), p.rewards(&exact, w.command[0]));
         s.forward_speed = w.body.gait.velocity()[0];
         s.fault = p.fault(&exact);
-        let ball = w.body.ball_xy();
-        s.end = if ball.x >= w.target.x {
-            Some(EndCause::TargetReached)
-        } else if !field.contains(&ball) {
-            Some(EndCause::BallOut)
-        } else if !field.contains(&w.robot()) {
-            Some(EndCause::RobotOut)
-        } else if w.time >= p.soccer.max_time - 1e-9 {
-            Some(EndCause::Timeout)
-        } else {
-            None
-        };
-        if let Some(end) = s.end {
-            s.truncated = p.truncates(end);
-            if !s.truncated && matches!(end, EndCause::BallOut | EndCause::RobotOut) {
-                s.rewards = s.rewards.map(|r| r - p.failure_penalty);
-            }
-        }
+        p.end_step(
+            &mut s,
+            &w.body.ball_xy(),
+            &w.robot(),
+            &w.target,
+            w.time,
+            field,
+        );
         s
     }
 }
